@@ -9,13 +9,25 @@ use std::path::{Path, PathBuf};
 
 /// Write `bytes` to `path` atomically (temporary file + rename).
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
+    atomic_write_with(path, |w| w.write_all(bytes))
+}
+
+/// Stream a file to `path` atomically: `fill` writes into a temporary file in the same folder,
+/// which is synced and renamed over `path` only when everything succeeded. On any failure (a
+/// full disk, a read-only folder, an error from `fill`) the temporary file is removed and
+/// whatever `path` held before is left untouched.
+pub fn atomic_write_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
+        let f = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+        fill(&mut w)?;
+        let f = w.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();

@@ -7,6 +7,7 @@
 //! (see `sim`) → [`io`] frames. The Python bindings live in `python` (feature `python`).
 
 pub mod builder;
+pub mod checkpoint;
 pub mod cli;
 pub mod eos;
 pub mod error;

@@ -71,6 +71,9 @@ pub struct Scene {
     pub time: TimeSpec,
     #[serde(default)]
     pub walls: WallSettings,
+    /// When a run stops as blown up (checked after every step).
+    #[serde(default)]
+    pub guards: Guards,
     /// Fluid blocks, `[[block]]` in TOML.
     #[serde(default, rename = "block")]
     pub blocks: Vec<FluidBlock>,
@@ -358,6 +361,33 @@ pub struct TimeSpec {
     /// Time between output frames (s); t_end / 50 when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output_interval: Option<f64>,
+}
+
+/// Blow-up guards, checked after every step besides non-finite values and fluid leaving the
+/// domain (always on).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Guards {
+    /// Largest |ρ/ρ0 − 1| a fluid particle may reach. The default leaves room for what K = 10
+    /// legitimately produces (about 0.05 at stagnation, 0.1 in transients, up to 0.6 in isolated
+    /// droplets at the paper's resolution) and trips before a collapse to zero density.
+    #[serde(default = "d_density_band")]
+    pub density_band: f64,
+    /// Smallest Δt allowed, as a fraction of the state-independent limits (acoustic at rest,
+    /// cfl·h/c0, and viscous at the largest viscosity).
+    #[serde(default = "d_min_dt_fraction")]
+    pub min_dt_fraction: f64,
+}
+fn d_density_band() -> f64 {
+    0.75
+}
+fn d_min_dt_fraction() -> f64 {
+    1e-3
+}
+impl Default for Guards {
+    fn default() -> Self {
+        Self { density_band: d_density_band(), min_dt_fraction: d_min_dt_fraction() }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -743,6 +773,13 @@ impl Scene {
         }
         if let Some(o) = self.time.output_interval {
             positive("time.output_interval", o)?;
+        }
+        positive("guards.density_band", self.guards.density_band)?;
+        if !(self.guards.min_dt_fraction.is_finite() && (0.0..1.0).contains(&self.guards.min_dt_fraction)) {
+            return Err(Error::input(
+                "guards.min_dt_fraction",
+                format!("expected a value in [0, 1), got {}", self.guards.min_dt_fraction),
+            ));
         }
         if let Some(l) = self.walls.layers {
             if l == 0 || l > 10 {

@@ -141,6 +141,18 @@ impl<const D: usize> Simulation<D> {
         }
         let mut particles = builder::build::<D>(&scene, &model.eos)?;
         let sources = Sources::build(&scene, &mut particles)?;
+        let mut sim = Self::assemble(scene, model, particles, sources);
+        sim.check_domain()?;
+        sim.evaluate()?;
+        sim.check_finite()?;
+        sim.dt = sim.next_dt();
+        sim.check_dt()?;
+        Ok(sim)
+    }
+
+    /// A simulation at t = 0 around given particles and sources; nothing is evaluated (the
+    /// caller evaluates, or restores rates and the clock from a checkpoint).
+    pub(crate) fn assemble(scene: Scene, model: Model, particles: Particles<D>, sources: Sources<D>) -> Self {
         let mut lo = [0.0; D];
         let mut hi = [0.0; D];
         let mut periodic = [false; D];
@@ -150,7 +162,7 @@ impl<const D: usize> Simulation<D> {
             periodic[a] = scene.periodic(a);
         }
         let spec = GridSpec { support: 2.0 * model.h, periodic, lo, hi };
-        let mut sim = Simulation {
+        Simulation {
             scene,
             model,
             particles,
@@ -163,13 +175,7 @@ impl<const D: usize> Simulation<D> {
             rates: Vec::new(),
             r0: Vec::new(),
             scratch: PermuteScratch::default(),
-        };
-        sim.check_domain()?;
-        sim.evaluate()?;
-        sim.check_finite()?;
-        sim.dt = sim.next_dt();
-        sim.check_dt()?;
-        Ok(sim)
+        }
     }
 
     /// Load a built-in scene or file with `--set` overrides and build it.
@@ -301,18 +307,41 @@ impl<const D: usize> Simulation<D> {
 
     /// The time step must stay positive and finite (a collapse to zero would never end a run).
     fn check_dt(&self) -> Result<()> {
-        if self.dt.is_finite() && self.dt > 0.0 {
+        let floor = self.dt_floor();
+        if self.dt.is_finite() && self.dt > 0.0 && self.dt >= floor {
             return Ok(());
         }
         let p = &self.particles;
         let worst = (0..p.len())
             .filter(|&i| p.kind[i] == FLUID)
-            .max_by(|&i, &j| p.a[i].norm_squared().total_cmp(&p.a[j].norm_squared()))
+            .max_by(|&i, &j| {
+                let rate = |k: usize| p.a[k].norm() + p.v[k].norm() / self.model.h;
+                rate(i).total_cmp(&rate(j))
+            })
             .unwrap_or(0);
         Err(self.fault(
             worst,
-            &format!("has acceleration {:.3e} m/s²: the time step collapsed to {:e} s", p.a[worst].norm(), self.dt),
+            &format!(
+                "has acceleration {:.3e} m/s² and speed {:.3e} m/s: the time step collapsed to {:.3e} s, below the floor {:.3e} s (guards.min_dt_fraction = {})",
+                p.a[worst].norm(),
+                p.v[worst].norm(),
+                self.dt,
+                floor,
+                self.scene.guards.min_dt_fraction
+            ),
         ))
+    }
+
+    /// guards.min_dt_fraction of the state-independent limits: the acoustic one at rest,
+    /// cfl·h/c0, and the viscous one at the largest viscosity the model allows.
+    pub fn dt_floor(&self) -> f64 {
+        let m = &self.model;
+        let mut dt = m.cfl * m.h / m.eos.c0;
+        let eta = m.eta_max();
+        if eta > 0.0 {
+            dt = dt.min(m.viscous_factor * m.eos.rho0 * m.h * m.h / eta);
+        }
+        self.scene.guards.min_dt_fraction * dt
     }
 
     /// Step until `t_end` or `max_steps`, calling `keep_going` after each step (false stops).
@@ -351,12 +380,18 @@ impl<const D: usize> Simulation<D> {
 
     /// A cheap parallel test of every particle; the sequential scan that names the first
     /// offender only runs when something is wrong.
+    /// Non-finite values anywhere, and fluid density outside guards.density_band around ρ0.
     fn check_finite(&self) -> Result<()> {
         let p = &self.particles;
+        let rho0 = self.model.eos.rho0;
+        let band = self.scene.guards.density_band;
+        let (lo, hi) = ((1.0 - band) * rho0, (1.0 + band) * rho0);
+        let in_band = |i: usize| p.kind[i] != FLUID || (p.rho[i] >= lo && p.rho[i] <= hi);
         let ok = (0..p.len()).into_par_iter().all(|i| {
             p.x[i].iter().chain(p.v[i].iter()).chain(p.a[i].iter()).all(|v| v.is_finite())
                 && p.rho[i].is_finite()
                 && p.rho[i] > 0.0
+                && in_band(i)
         });
         if ok {
             return Ok(());
@@ -370,6 +405,16 @@ impl<const D: usize> Simulation<D> {
             }
             if !(p.rho[i].is_finite() && p.rho[i] > 0.0) {
                 return Err(self.fault(i, &format!("has density {}", p.rho[i])));
+            }
+            if !in_band(i) {
+                return Err(self.fault(
+                    i,
+                    &format!(
+                        "has density {:.6e} kg/m³ (ρ/ρ0 − 1 = {:+.3}), outside guards.density_band = {band} around ρ0 = {rho0}",
+                        p.rho[i],
+                        p.rho[i] / rho0 - 1.0
+                    ),
+                ));
             }
         }
         Ok(())
