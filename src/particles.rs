@@ -105,25 +105,22 @@ impl<const D: usize> Particles<D> {
         self.id.push(id);
     }
 
-    /// Reorder the arrays that carry state across a rebuild; the rest are recomputed after it.
+    /// Reorder the arrays that carry state across a rebuild. The rest are rewritten for every
+    /// particle by the evaluation that follows each rebuild, so they are not moved: `a`, `drho`,
+    /// `xsph` (force pass), `p` (EOS and walls), `eta` (shear-rate pass), `stress` (only read
+    /// when artificial stress is on, which recomputes it) and `v_visc` (a copy of `v_eval`).
     pub fn apply_permutation(&mut self, perm: &[u32], s: &mut PermuteScratch<D>) {
         permute(&mut self.x, perm, &mut s.vec);
         permute(&mut self.v, perm, &mut s.vec);
         permute(&mut self.v_eval, perm, &mut s.vec);
-        permute(&mut self.a, perm, &mut s.vec);
-        permute(&mut self.xsph, perm, &mut s.vec);
         permute(&mut self.rho, perm, &mut s.f);
         permute(&mut self.rho_eval, perm, &mut s.f);
-        permute(&mut self.drho, perm, &mut s.f);
         permute(&mut self.m, perm, &mut s.f);
-        permute(&mut self.p, perm, &mut s.f);
-        permute(&mut self.eta, perm, &mut s.f);
-        permute(&mut self.stress, perm, &mut s.f);
         permute(&mut self.kind, perm, &mut s.kind);
         permute(&mut self.id, perm, &mut s.id);
         permute(&mut self.origin, perm, &mut s.origin);
         permute(&mut self.flags, perm, &mut s.kind);
-        self.v_visc.clone_from(&self.v_eval);
+        self.v_visc.par_iter_mut().zip(self.v_eval.par_iter()).for_each(|(a, b)| *a = *b);
     }
 
     /// Keep only the particles with `keep[i]`, in order.

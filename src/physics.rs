@@ -102,13 +102,12 @@ impl<const D: usize> PairConstants<D> {
     }
 }
 
-/// Pressure from density for fluid particles, and the artificial-stress factor R_i afterwards.
+/// Pressure from density for fluid particles; zero for the others (nozzle buffers keep zero,
+/// walls get theirs from [`wall_pass`]), so `p` is fully rewritten and need not be permuted.
 pub fn equation_of_state<const D: usize>(model: &Model, p: &mut Particles<D>) {
     let eos = model.eos;
     p.p.par_iter_mut().zip(p.rho_eval.par_iter()).zip(p.kind.par_iter()).for_each(|((pi, &r), &k)| {
-        if k == FLUID {
-            *pi = eos.pressure(r);
-        }
+        *pi = if k == FLUID { eos.pressure(r) } else { 0.0 };
     });
 }
 
@@ -121,74 +120,89 @@ pub fn artificial_stress_factors<const D: usize>(model: &Model, p: &mut Particle
     });
 }
 
-#[derive(Clone, Copy)]
-struct WallState<const D: usize> {
-    p: f64,
-    rho: f64,
-    v: Vector<D>,
-}
-impl<const D: usize> Default for WallState<D> {
-    fn default() -> Self {
-        Self { p: 0.0, rho: 0.0, v: Vector::zeros() }
-    }
-}
-
 /// Adami et al. (2012) wall state: p_w = (Σ_f p_f W + (g − a_w)·Σ_f ρ_f x_wf W) / Σ_f W,
 /// ρ_w from the inverse EOS, no-slip velocity 2 v_w − Σ_f v_f W / Σ_f W.
 pub fn wall_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid: &Grid<D>, p: &mut Particles<D>) {
     let g = Vector::<D>::from_iterator(model.gravity.iter().copied());
     let eos = model.eos;
     let clamp = model.clamp_wall_pressure;
-    let n = p.len();
-    let mut states: Vec<WallState<D>> = vec![WallState::default(); n];
     // Fluid particles before each sorted index: a segment holds fluid iff its count is > 0,
     // so walls far from the fluid (most of a tank's) cost a few lookups, not a neighbour loop.
-    let mut fluid_before = Vec::with_capacity(n + 1);
+    let mut fluid_before = Vec::with_capacity(p.len() + 1);
     fluid_before.push(0u32);
     for &k in &p.kind {
         fluid_before.push(fluid_before.last().copied().unwrap_or(0) + (k == FLUID) as u32);
     }
     let has_fluid = |a: u32, b: u32| fluid_before[b as usize] > fluid_before[a as usize];
-    {
-        let pr = &*p;
-        states.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
-            for (k, st) in out.iter_mut().enumerate() {
-                let w = c * CHUNK + k;
-                if pr.kind[w] != WALL {
-                    continue;
-                }
-                let (mut sw, mut spw, mut svw) = (0.0, 0.0, Vector::<D>::zeros());
-                let mut srx = Vector::<D>::zeros();
-                grid.for_each_neighbor_in(&pr.x, w, has_fluid, |j, xwf, r2| {
-                    if pr.kind[j] != FLUID {
-                        return;
-                    }
-                    let wk = kernel.w(r2.sqrt());
-                    sw += wk;
-                    spw += pr.p[j] * wk;
-                    srx += xwf * (pr.rho_eval[j] * wk);
-                    svw += pr.v_eval[j] * wk;
-                });
-                let vw = pr.v[w];
-                *st = if sw > 0.0 {
-                    let mut pw = (spw + g.dot(&srx)) / sw;
-                    if clamp {
-                        pw = pw.max(0.0);
-                    }
-                    WallState { p: pw, rho: eos.density(pw), v: vw * 2.0 - svw / sw }
-                } else {
-                    WallState { p: 0.0, rho: eos.rho0, v: vw }
-                };
-            }
-        });
-    }
-    for (w, st) in states.iter().enumerate() {
-        if p.kind[w] == WALL {
-            p.p[w] = st.p;
-            p.rho_eval[w] = st.rho;
-            p.rho[w] = st.rho;
-            p.v_visc[w] = st.v;
+    // Walls write their own entries of p, ρ_eval, ρ and v_visc in place (no per-step state
+    // buffer); they read only fluid entries, so no entry is both read and written.
+    let (pp, rho_eval) = (SharedMut::new(&mut p.p), SharedMut::new(&mut p.rho_eval));
+    let (rho, v_visc) = (SharedMut::new(&mut p.rho), SharedMut::new(&mut p.v_visc));
+    let (x, v, v_eval, kind) = (&p.x, &p.v, &p.v_eval, &p.kind);
+    (0..kind.len()).into_par_iter().with_min_len(CHUNK).for_each(|w| {
+        if kind[w] != WALL {
+            return;
         }
+        let (mut sw, mut spw, mut svw) = (0.0, 0.0, Vector::<D>::zeros());
+        let mut srx = Vector::<D>::zeros();
+        grid.for_each_neighbor_in(x, w, has_fluid, |j, xwf, r2| {
+            if kind[j] != FLUID {
+                return;
+            }
+            let wk = kernel.w(r2.sqrt());
+            sw += wk;
+            // SAFETY: j is fluid, and only wall entries are written in this loop.
+            let (pj, rj) = unsafe { (pp.read(j), rho_eval.read(j)) };
+            spw += pj * wk;
+            srx += xwf * (rj * wk);
+            svw += v_eval[j] * wk;
+        });
+        let vw = v[w];
+        let (pw, rw, vv) = if sw > 0.0 {
+            let mut pw = (spw + g.dot(&srx)) / sw;
+            if clamp {
+                pw = pw.max(0.0);
+            }
+            (pw, eos.density(pw), vw * 2.0 - svw / sw)
+        } else {
+            (0.0, eos.rho0, vw)
+        };
+        // SAFETY: w is a wall, written by this iteration only and read by no other.
+        unsafe {
+            pp.write(w, pw);
+            rho_eval.write(w, rw);
+            rho.write(w, rw);
+            v_visc.write(w, vv);
+        }
+    });
+}
+
+/// A slice that parallel iterations write at disjoint indices (each index by at most one
+/// iteration, and never read by another while it may be written).
+#[derive(Clone, Copy)]
+struct SharedMut<T> {
+    ptr: *mut T,
+    len: usize,
+}
+unsafe impl<T: Send> Send for SharedMut<T> {}
+unsafe impl<T: Send> Sync for SharedMut<T> {}
+impl<T: Copy> SharedMut<T> {
+    fn new(v: &mut [T]) -> Self {
+        Self { ptr: v.as_mut_ptr(), len: v.len() }
+    }
+    /// # Safety
+    /// No other iteration writes index `i` during the loop.
+    #[inline(always)]
+    unsafe fn read(&self, i: usize) -> T {
+        assert!(i < self.len);
+        unsafe { self.ptr.add(i).read() }
+    }
+    /// # Safety
+    /// Index `i` is written by this iteration only and read by no other.
+    #[inline(always)]
+    unsafe fn write(&self, i: usize, v: T) {
+        assert!(i < self.len);
+        unsafe { self.ptr.add(i).write(v) }
     }
 }
 
@@ -236,9 +250,9 @@ pub fn shear_rate_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid
     }
 }
 
-/// Outputs of the fused force pass, one per particle.
+/// Outputs of the fused force pass for one particle.
 #[derive(Clone, Copy)]
-pub struct Rates<const D: usize> {
+struct Rates<const D: usize> {
     pub a: Vector<D>,
     pub drho: f64,
     pub xsph: Vector<D>,
@@ -249,24 +263,32 @@ impl<const D: usize> Default for Rates<D> {
     }
 }
 
-/// The fused pass: dρ/dt, dv/dt and the XSPH correction of every fluid particle.
+/// The fused pass: dρ/dt, dv/dt and the XSPH correction of every fluid particle, written
+/// straight into `a`, `drho` and `xsph` (zero for other kinds), with no per-step buffer.
 pub fn force_pass<K: Kernel, T: TermSet, const D: usize>(
     c: &PairConstants<D>,
     kernel: K,
     grid: &Grid<D>,
     p: &Particles<D>,
-    out: &mut [Rates<D>],
+    a: &mut [Vector<D>],
+    drho: &mut [f64],
+    xsph: &mut [Vector<D>],
 ) {
-    out.par_chunks_mut(CHUNK).enumerate().for_each(|(chunk, out)| {
-        for (o, r) in out.iter_mut().enumerate() {
-            let i = chunk * CHUNK + o;
-            if p.kind[i] != FLUID {
-                *r = Rates::default();
-                continue;
+    a.par_chunks_mut(CHUNK).zip(drho.par_chunks_mut(CHUNK)).zip(xsph.par_chunks_mut(CHUNK)).enumerate().for_each(
+        |(chunk, ((a, drho), xsph))| {
+            for o in 0..a.len() {
+                let i = chunk * CHUNK + o;
+                let r = if p.kind[i] == FLUID {
+                    particle_rates::<K, T, D>(c, kernel, grid, p, i)
+                } else {
+                    Rates::default()
+                };
+                a[o] = r.a;
+                drho[o] = r.drho;
+                xsph[o] = r.xsph;
             }
-            *r = particle_rates::<K, T, D>(c, kernel, grid, p, i);
-        }
-    });
+        },
+    );
 }
 
 #[inline(always)]

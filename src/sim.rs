@@ -18,7 +18,7 @@ use crate::grid::{Grid, GridSpec, Vector};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use crate::model::Model;
 use crate::particles::{Particles, PermuteScratch, FLUID, INLET, WALL};
-use crate::physics::{self, PairConstants, Rates, Terms};
+use crate::physics::{self, PairConstants, Terms};
 use crate::scene::Scene;
 use crate::sources::{MassBalance, Sources};
 use rayon::prelude::*;
@@ -61,7 +61,6 @@ pub struct Simulation<const D: usize> {
     pub dt: f64,
     pub n_steps: u64,
     pub sources: Sources<D>,
-    rates: Vec<Rates<D>>,
     /// Probe radius of each particle before the drift (probe scenes only).
     r0: Vec<f64>,
     scratch: PermuteScratch<D>,
@@ -96,12 +95,7 @@ macro_rules! dispatch_terms {
     }};
 }
 
-fn evaluate_with<K: Kernel, T: physics::TermSet, const D: usize>(
-    model: &Model,
-    grid: &Grid<D>,
-    p: &mut Particles<D>,
-    rates: &mut Vec<Rates<D>>,
-) {
+fn evaluate_with<K: Kernel, T: physics::TermSet, const D: usize>(model: &Model, grid: &Grid<D>, p: &mut Particles<D>) {
     let kernel = K::new(model.h, D);
     physics::equation_of_state(model, p);
     if p.kind.contains(&WALL) {
@@ -109,16 +103,12 @@ fn evaluate_with<K: Kernel, T: physics::TermSet, const D: usize>(
     }
     physics::artificial_stress_factors(model, p);
     physics::shear_rate_pass(model, kernel, grid, p);
-    rates.resize(p.len(), Rates::default());
     let c = PairConstants::<D>::new(model);
-    physics::force_pass::<K, T, D>(&c, kernel, grid, p, rates);
-    p.a.par_iter_mut().zip(p.drho.par_iter_mut()).zip(p.xsph.par_iter_mut()).zip(rates.par_iter()).for_each(
-        |(((a, d), x), r)| {
-            *a = r.a;
-            *d = r.drho;
-            *x = r.xsph;
-        },
-    );
+    // The outputs are moved out for the pass so it can read the rest of `p` while writing them.
+    let (mut a, mut drho) = (std::mem::take(&mut p.a), std::mem::take(&mut p.drho));
+    let mut xsph = std::mem::take(&mut p.xsph);
+    physics::force_pass::<K, T, D>(&c, kernel, grid, p, &mut a, &mut drho, &mut xsph);
+    (p.a, p.drho, p.xsph) = (a, drho, xsph);
 }
 
 impl<const D: usize> Simulation<D> {
@@ -172,7 +162,6 @@ impl<const D: usize> Simulation<D> {
             dt: 0.0,
             n_steps: 0,
             sources,
-            rates: Vec::new(),
             r0: Vec::new(),
             scratch: PermuteScratch::default(),
         }
@@ -194,10 +183,10 @@ impl<const D: usize> Simulation<D> {
         let p = &mut self.particles;
         match self.model.kernel {
             KernelKind::Cubic => {
-                dispatch_terms!(CubicSpline, self.model, evaluate_with, &self.model, &self.grid, p, &mut self.rates)
+                dispatch_terms!(CubicSpline, self.model, evaluate_with, &self.model, &self.grid, p)
             }
             KernelKind::Wendland2 => {
-                dispatch_terms!(WendlandC2, self.model, evaluate_with, &self.model, &self.grid, p, &mut self.rates)
+                dispatch_terms!(WendlandC2, self.model, evaluate_with, &self.model, &self.grid, p)
             }
         }
         Ok(())

@@ -1,0 +1,122 @@
+//! Times `step()` of a scene at a chosen particle count and reports peak memory; one JSON line
+//! on stdout. Used by `scripts/perf_scaling.py` and `scripts/pysph_compare.py`.
+//!
+//! ```text
+//! cargo run --release --example perf_step -- [--scene dam-break-3d] [--particles 100000 | --dx DX]
+//!     [--steps 20] [--warmup 2] [--threads N] [--set KEY=VALUE]...
+//! ```
+//!
+//! Memory: `VmHWM` (peak resident set) from /proc/self/status before the build, after the
+//! build, and over the steps alone (the peak is reset through /proc/self/clear_refs after the
+//! build, where the kernel allows it), so bytes per particle exclude the program's own baseline.
+
+#[path = "../benches/common/mod.rs"]
+mod common;
+
+use std::time::Instant;
+
+fn status_kb(field: &str) -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with(field))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Reset VmHWM to the current RSS (Linux ≥ 4.0); false if not allowed.
+fn reset_peak() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// Every particle's id, x, v, ρ, p and a as exact bit patterns, ordered by id (for comparing
+/// two builds: identical files mean bit-identical states).
+fn write_dump(sim: &sphjet::Simulation<3>, path: &str) {
+    use std::fmt::Write;
+    let p = &sim.particles;
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_by_key(|&i| p.id[i]);
+    let mut s = format!("t {:x} dt {:x}\n", sim.time.to_bits(), sim.dt.to_bits());
+    for i in order {
+        let bits = |v: &[f64]| v.iter().map(|c| format!("{:x}", c.to_bits())).collect::<Vec<_>>().join(" ");
+        let _ = writeln!(
+            s,
+            "{} {} {} {} {} {}",
+            p.id[i],
+            bits(p.x[i].as_slice()),
+            bits(p.v[i].as_slice()),
+            bits(&[p.rho[i]]),
+            bits(&[p.p[i]]),
+            bits(p.a[i].as_slice())
+        );
+    }
+    std::fs::write(path, s).expect("write dump");
+}
+
+fn main() {
+    let mut scene = "dam-break-3d".to_string();
+    let mut target: Option<usize> = None;
+    let mut dx: Option<f64> = None;
+    let (mut steps, mut warmup) = (20usize, 2usize);
+    let mut threads: Option<usize> = None;
+    let mut overrides: Vec<(String, String)> = Vec::new();
+    let mut dump: Option<String> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
+        match a.as_str() {
+            "--scene" => scene = val(),
+            "--particles" => target = Some(val().parse().expect("--particles N")),
+            "--dx" => dx = Some(val().parse().expect("--dx DX")),
+            "--steps" => steps = val().parse().expect("--steps N"),
+            "--warmup" => warmup = val().parse().expect("--warmup N"),
+            "--threads" => threads = Some(val().parse().expect("--threads N")),
+            "--dump" => dump = Some(val()),
+            "--set" => {
+                let kv = val();
+                let (k, v) = kv.split_once('=').expect("--set KEY=VALUE");
+                overrides.push((k.to_string(), v.to_string()));
+            }
+            _ => panic!("unknown argument {a}"),
+        }
+    }
+    if let Some(t) = threads {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().expect("thread pool");
+    }
+    let dx = match (dx, target) {
+        (Some(d), _) => d,
+        (None, Some(t)) => common::dx_for(&scene, &overrides, t).0,
+        (None, None) => sphjet::Scene::load(&scene, &overrides).expect("scene").dx,
+    };
+    let base_kb = status_kb("VmHWM:").unwrap_or(0);
+    let t0 = Instant::now();
+    let mut sim = sphjet::Simulation::<3>::new(common::scene_at(&scene, &overrides, dx)).expect("build");
+    let build_s = t0.elapsed().as_secs_f64();
+    let build_peak_kb = status_kb("VmHWM:").unwrap_or(0);
+    let n = sim.n_particles();
+    let n_fluid = sim.particles.count(sphjet::particles::FLUID);
+    for _ in 0..warmup {
+        sim.step().expect("step");
+    }
+    let reset = reset_peak();
+    let t1 = Instant::now();
+    for _ in 0..steps {
+        sim.step().expect("step");
+    }
+    let secs = t1.elapsed().as_secs_f64();
+    let step_peak_kb = status_kb("VmHWM:").unwrap_or(0);
+    if let Some(path) = dump {
+        write_dump(&sim, &path);
+    }
+    let per = |kb: u64| (kb.saturating_sub(base_kb) * 1024) as f64 / n as f64;
+    println!(
+        "{{\"scene\": \"{scene}\", \"dx\": {dx:e}, \"h_over_dx\": {}, \"n\": {n}, \"n_fluid\": {n_fluid}, \
+         \"threads\": {}, \"steps\": {steps}, \"seconds\": {secs:.6}, \"particle_steps_per_second\": {:.6e}, \
+         \"ns_per_particle_step\": {:.3}, \"build_seconds\": {build_s:.3}, \"base_kb\": {base_kb}, \
+         \"build_peak_kb\": {build_peak_kb}, \"step_peak_kb\": {step_peak_kb}, \"peak_reset\": {reset}, \
+         \"build_peak_bytes_per_particle\": {:.1}, \"step_peak_bytes_per_particle\": {:.1}}}",
+        sim.model.h / dx,
+        rayon::current_num_threads(),
+        (n * steps) as f64 / secs,
+        1e9 * secs / (n * steps) as f64,
+        per(build_peak_kb),
+        per(step_peak_kb),
+    );
+}
