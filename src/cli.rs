@@ -42,6 +42,13 @@ enum Command {
         /// Override a scene setting, e.g. --set dx=0.002 --set terms.xsph.enabled=false.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Write DIR/checkpoint.sphjet every T seconds of simulated time (default: at every
+        /// output frame; 0 for only on interrupts and faults).
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
+        /// Continue the run whose output folder is DIR from its checkpoint (bit-identically).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "set", "out"])]
+        resume: Option<PathBuf>,
     },
     /// List the built-in scenes.
     Scenes,
@@ -110,12 +117,12 @@ fn execute(cli: Cli) -> Result<()> {
             let _ = write!(std::io::stdout(), "{}", s.to_toml());
             Ok(())
         }
-        Command::Run { scene, out, t_end, max_steps, threads, set } => {
-            let mut overrides = parse_overrides(&set)?;
-            if let Some(t) = t_end {
-                overrides.push(("time.t_end".into(), format!("{t:e}")));
+        Command::Run { scene, out, t_end, max_steps, threads, set, checkpoint_every, resume } => {
+            if let Some(t) = checkpoint_every {
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(Error::input("--checkpoint-every", format!("expected a time >= 0 s, got {t}")));
+                }
             }
-            let scene = Scene::load(scene.as_deref().unwrap_or(FLAGSHIP_SCENE), &overrides)?;
             let threads = match threads {
                 Some(0) => return Err(Error::input("--threads", "expected at least 1")),
                 Some(n) => n,
@@ -125,59 +132,181 @@ fn execute(cli: Cli) -> Result<()> {
                 .num_threads(threads)
                 .build()
                 .map_err(|e| Error::input("--threads", e.to_string()))?;
-            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            if let Ok(mut g) = LAST_OUTPUT.lock() {
-                *g = Some(dir.clone());
-            }
             let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
             INTERRUPTED.store(false, Ordering::SeqCst);
-            pool.install(|| run_scene(scene, &dir, max_steps, threads, &|| INTERRUPTED.load(Ordering::SeqCst)))
+            let stop = || INTERRUPTED.load(Ordering::SeqCst);
+            let opts = RunOptions { max_steps, threads, checkpoint_every, interrupted: &stop };
+            if let Some(dir) = resume {
+                remember_output(&dir);
+                return pool.install(|| resume_run(&dir, t_end, &opts));
+            }
+            let mut overrides = parse_overrides(&set)?;
+            if let Some(t) = t_end {
+                overrides.push(("time.t_end".into(), format!("{t:e}")));
+            }
+            let scene = Scene::load(scene.as_deref().unwrap_or(FLAGSHIP_SCENE), &overrides)?;
+            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            remember_output(&dir);
+            pool.install(|| run_scene(scene, &dir, &opts))
         }
     }
 }
 
-/// Run a scene to its end time writing frames, run.pvd and summary.json under `dir`.
-/// `interrupted` is polled after every step; when it returns true the run stops cleanly.
-pub fn run_scene(
-    scene: Scene,
-    dir: &std::path::Path,
-    max_steps: Option<u64>,
-    threads: usize,
-    interrupted: &dyn Fn() -> bool,
-) -> Result<()> {
+fn remember_output(dir: &std::path::Path) {
+    if let Ok(mut g) = LAST_OUTPUT.lock() {
+        *g = Some(dir.to_path_buf());
+    }
+}
+
+/// How a run is driven: limits, threads, checkpoints and the interrupt flag.
+pub struct RunOptions<'a> {
+    pub max_steps: Option<u64>,
+    pub threads: usize,
+    /// Simulated seconds between checkpoints; None: at every frame; 0: only on stops.
+    pub checkpoint_every: Option<f64>,
+    /// Polled after every step; true stops the run cleanly at that step boundary.
+    pub interrupted: &'a (dyn Fn() -> bool + Sync),
+}
+
+/// Run a scene to its end time writing frames, run.pvd, summary.json and checkpoints under `dir`.
+pub fn run_scene(scene: Scene, dir: &std::path::Path, opts: &RunOptions<'_>) -> Result<()> {
     let mut output = Output::create(dir, scene.output_interval())?;
     // The resolved scene, defaults included: the run can be repeated from this file alone.
     atomic_write(&dir.join("scene.toml"), scene.to_toml().as_bytes())?;
     let mut sim = AnySimulation::new(scene)?;
-    with_sim!(&mut sim, s => drive(s, &mut output, max_steps, threads, interrupted))
+    with_sim!(&mut sim, s => drive(s, &mut output, opts, None))
+}
+
+/// Continue the run in `dir` from `dir/checkpoint.sphjet`, optionally to a new end time.
+pub fn resume_run(dir: &std::path::Path, t_end: Option<f64>, opts: &RunOptions<'_>) -> Result<()> {
+    let path = dir.join(crate::checkpoint::FILE_NAME);
+    let (mut sim, extra) = crate::checkpoint::load(&path)?;
+    let mut output = Output::resume(dir, &extra["output"])?;
+    if let Some(t) = t_end {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::input("--t-end", format!("expected a positive time, got {t}")));
+        }
+        with_sim!(&mut sim, s => s.scene.time.t_end = t);
+    }
+    let steps = with_sim!(&sim, s => s.n_steps);
+    say(format_args!("sphjet: resuming {} at step {steps}", path.display()));
+    with_sim!(&mut sim, s => drive(s, &mut output, opts, Some(steps)))
+}
+
+/// Checkpoint bookkeeping of one run writing into an output folder.
+pub(crate) struct Checkpoints {
+    path: PathBuf,
+    every: f64,
+    next: f64,
+    /// Step count of the newest checkpoint on disk (the replay origin after a fault).
+    saved_at: Option<u64>,
+}
+
+impl Checkpoints {
+    /// Checkpoints of `sim` in `output`'s folder every `every` simulated seconds (0: none until
+    /// asked); `saved_at` is the step of a checkpoint already there (a resumed run).
+    pub(crate) fn new<const D: usize>(sim: &Simulation<D>, output: &Output, every: f64, saved_at: Option<u64>) -> Self {
+        Checkpoints {
+            path: output.dir.join(crate::checkpoint::FILE_NAME),
+            every,
+            next: if every > 0.0 { (sim.time / every).floor() * every + every } else { f64::INFINITY },
+            saved_at,
+        }
+    }
+
+    /// Save unless the newest checkpoint already holds this step.
+    pub(crate) fn save_final<const D: usize>(&mut self, sim: &Simulation<D>, output: &Output) -> Result<()> {
+        if self.saved_at == Some(sim.n_steps) {
+            return Ok(());
+        }
+        self.save(sim, output)
+    }
+
+    pub(crate) fn save<const D: usize>(&mut self, sim: &Simulation<D>, output: &Output) -> Result<()> {
+        crate::checkpoint::save(sim, &self.path, &serde_json::json!({ "output": output.state() }))?;
+        self.saved_at = Some(sim.n_steps);
+        Ok(())
+    }
+
+    pub(crate) fn due<const D: usize>(&mut self, sim: &Simulation<D>) -> bool {
+        if self.every <= 0.0 || sim.time < self.next * (1.0 - 1e-9) {
+            return false;
+        }
+        while self.next <= sim.time * (1.0 + 1e-9) {
+            self.next += self.every;
+        }
+        true
+    }
+
+    /// After a fault at the step after `good_steps`: rebuild that last good state by replaying
+    /// from the newest checkpoint (or the scene's start) and save it. Determinism makes the
+    /// replay reproduce the run exactly; its cost is at most one checkpoint interval.
+    pub(crate) fn save_last_good<const D: usize>(&mut self, failed: &Simulation<D>, good_steps: u64, output: &Output) -> Result<()> {
+        let mut sim = match self.saved_at {
+            Some(at) if at == good_steps => return Ok(()),
+            Some(at) if at < good_steps => match crate::checkpoint::load(&self.path)?.0 {
+                AnySimulation::D2(s) => downcast::<2, D>(s),
+                AnySimulation::D3(s) => downcast::<3, D>(s),
+            }
+            .ok_or_else(|| Error::numerical("checkpoint of another dimension"))?,
+            _ => Simulation::<D>::new(failed.scene.clone())?,
+        };
+        say(format_args!(
+            "sphjet: replaying steps {} to {good_steps} to checkpoint the last good state",
+            sim.n_steps
+        ));
+        let t_end = failed.scene.time.t_end;
+        while sim.n_steps < good_steps {
+            sim.step_to(t_end)?;
+        }
+        self.save(&sim, output)?;
+        say(format_args!("sphjet: checkpoint of step {good_steps} (t = {:.6e} s) in {}", sim.time, self.path.display()));
+        Ok(())
+    }
+}
+
+fn downcast<const A: usize, const D: usize>(s: Simulation<A>) -> Option<Simulation<D>> {
+    let b: Box<dyn std::any::Any> = Box::new(s);
+    b.downcast::<Simulation<D>>().ok().map(|b| *b)
 }
 
 fn drive<const D: usize>(
     sim: &mut Simulation<D>,
     output: &mut Output,
-    max_steps: Option<u64>,
-    threads: usize,
-    interrupted: &dyn Fn() -> bool,
+    opts: &RunOptions<'_>,
+    resumed_at: Option<u64>,
 ) -> Result<()> {
     let t_end = sim.scene.time.t_end;
+    let every = opts.checkpoint_every.unwrap_or(output.interval);
+    let mut ckpt = Checkpoints::new(sim, output, every, resumed_at);
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} [{elapsed_precise} < {eta_precise}]")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    output.maybe_write(sim, true)?;
+    if resumed_at.is_none() {
+        output.maybe_write(sim, true)?;
+    }
     let start = Instant::now();
     let steps0 = sim.n_steps;
+    let mut good_steps = sim.n_steps;
     let mut result: Result<()> = Ok(());
     let mut stopped = false;
-    let run = sim.run_until(t_end, max_steps, |s| {
+    let run = sim.run_until(t_end, opts.max_steps, |s| {
+        good_steps = s.n_steps;
         if let Err(e) = output.maybe_write(s, false) {
             result = Err(e);
             return false;
         }
+        if ckpt.due(s) {
+            if let Err(e) = ckpt.save(s, output) {
+                result = Err(e);
+                return false;
+            }
+        }
         bar.set_position((1000.0 * s.time / t_end) as u64);
         bar.set_message(format!("{:.4e} s", s.time));
-        if interrupted() {
+        if (opts.interrupted)() {
             stopped = true;
             return false;
         }
@@ -190,10 +319,20 @@ fn drive<const D: usize>(
         _ if stopped => "interrupted".to_string(),
         _ => "completed".to_string(),
     };
-    if run.is_ok() {
+    if run.is_ok() && result.is_ok() {
+        // The final state is always checkpointed: an interrupted run resumes from it, a
+        // completed one can be extended with --resume DIR --t-end T. The checkpoint is taken
+        // before the closing frame, which is off the output schedule when the run was stopped:
+        // a resumed run writes its next scheduled frame over it, so its series is the one an
+        // unstopped run writes.
+        result = ckpt.save_final(sim, output);
         let _ = output.maybe_write(sim, true);
+    } else if matches!(run, Err(Error::Numerical { .. })) {
+        if let Err(e) = ckpt.save_last_good(sim, good_steps, output) {
+            say(format_args!("sphjet: could not checkpoint the last good state: {e}"));
+        }
     }
-    write_summary(sim, output, wall, sim.n_steps - steps0, threads, &status)?;
+    write_summary(sim, output, wall, sim.n_steps - steps0, opts.threads, &status)?;
     if !sim.scene.probes.is_none() {
         let rows = crate::io::crossing_rows(&sim.sources.crossings);
         crate::io::write_npy(&output.dir.join("crossings.npy"), &rows, crate::io::CROSSING_COLUMNS.len())?;
@@ -210,11 +349,12 @@ fn drive<const D: usize>(
         sim.time,
         wall,
         sim.n_particles() as f64 * steps as f64 / wall.max(1e-12),
-        threads,
+        opts.threads,
         output.n_frames(),
         output.dir.display()
     ));
     if stopped {
+        say(format_args!("sphjet: resume with: sphjet run --resume {}", output.dir.display()));
         return Err(Error::Interrupted);
     }
     Ok(())

@@ -113,6 +113,18 @@ pub fn write_vtu<const D: usize>(path: &Path, sim: &Simulation<D>) -> Result<()>
     atomic_write(path, vtu_string(sim).as_bytes())
 }
 
+/// Temporary files of `atomic_write_with` left by a process that was killed mid-write.
+fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with('.') && name.contains(".tmp-") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// A run's output folder: frames/*.vtu at every output interval, run.pvd kept current.
 pub struct Output {
     pub dir: PathBuf,
@@ -129,6 +141,8 @@ impl Output {
         std::fs::write(&probe, b"")
             .map_err(|e| Error::io(dir.display(), format!("output folder is not writable: {e}")))?;
         let _ = std::fs::remove_file(probe);
+        remove_stale_temporaries(dir);
+        remove_stale_temporaries(&dir.join("frames"));
         Ok(Self { dir: dir.to_path_buf(), interval, next: 0.0, frames: Vec::new() })
     }
 
@@ -153,6 +167,23 @@ impl Output {
 
     pub fn n_frames(&self) -> usize {
         self.frames.len()
+    }
+
+    /// What a resumed run needs to continue this folder's frame series (kept in checkpoints).
+    pub fn state(&self) -> serde_json::Value {
+        serde_json::json!({ "interval": self.interval, "next": self.next, "frames": self.frames })
+    }
+
+    /// Reopen `dir` to continue the series described by `state` (from [`Output::state`]).
+    pub fn resume(dir: &Path, state: &serde_json::Value) -> Result<Self> {
+        let bad = || Error::input("checkpoint", format!("{}: the output state in the checkpoint is unreadable", dir.display()));
+        let interval = state["interval"].as_f64().ok_or_else(bad)?;
+        let next = state["next"].as_f64().ok_or_else(bad)?;
+        let frames: Vec<(f64, String)> = serde_json::from_value(state["frames"].clone()).map_err(|_| bad())?;
+        let mut out = Self::create(dir, interval)?;
+        out.next = next;
+        out.frames = frames;
+        Ok(out)
     }
 
     fn write_pvd(&self) -> Result<()> {

@@ -2,6 +2,7 @@
 //! Every engine error becomes an ordinary Python exception; nothing panics across the boundary.
 
 use crate::error::Error;
+use crate::cli::Checkpoints;
 use crate::io::Output;
 use crate::scene::{builtin_scenes, Scene};
 use crate::{with_sim, AnySimulation};
@@ -91,14 +92,24 @@ impl PySimulation {
     /// TOML path, or `toml` holds the scene text; `overrides` maps keys (as for
     /// `sphjet run --set`) to values.
     #[new]
-    #[pyo3(signature = (scene=None, overrides=None, *, toml=None))]
+    #[pyo3(signature = (scene=None, overrides=None, *, toml=None, checkpoint=None))]
     fn new(
         py: Python<'_>,
         scene: Option<String>,
         overrides: Option<&Bound<'_, PyDict>>,
         toml: Option<String>,
+        checkpoint: Option<std::path::PathBuf>,
     ) -> PyResult<Self> {
         let ov = overrides_from(overrides)?;
+        if let Some(path) = checkpoint {
+            if scene.is_some() || toml.is_some() || !ov.is_empty() {
+                return Err(PyValueError::new_err(
+                    "checkpoint: a checkpoint holds its own scene; give no scene, toml or overrides with it",
+                ));
+            }
+            let inner = py.detach(move || crate::checkpoint::load(&path).map(|(sim, _)| sim)).map_err(to_py)?;
+            return Ok(Self { inner });
+        }
         let inner = py
             .detach(move || {
                 let scene = match (scene, toml) {
@@ -115,6 +126,13 @@ impl PySimulation {
         Ok(Self { inner })
     }
 
+    /// Save the complete state to `path` (atomically); `Simulation.load(path)` continues it
+    /// bit-identically.
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let inner = &self.inner;
+        py.detach(|| with_sim!(inner, s => crate::checkpoint::save(s, &path, &serde_json::json!({})))).map_err(to_py)
+    }
+
     /// Advance `n` steps.
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
@@ -128,8 +146,11 @@ impl PySimulation {
 
     /// Run to `t_end` (default: the scene's) or for `max_steps`, writing frames under `out`
     /// if given. `progress`: True for a line on stderr, or a callable `f(time, t_end)`.
-    /// Ctrl-C stops at a step boundary with KeyboardInterrupt; the state stays consistent.
-    #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None))]
+    /// With `out`, `out/checkpoint.sphjet` is written every `checkpoint_every` simulated seconds
+    /// (default: at every frame; 0: only at the end), on Ctrl-C, and for the last good state
+    /// when the run blows up. Ctrl-C stops at a step boundary with KeyboardInterrupt; the state
+    /// stays consistent.
+    #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None, checkpoint_every=None))]
     fn run(
         &mut self,
         py: Python<'_>,
@@ -137,23 +158,34 @@ impl PySimulation {
         max_steps: Option<u64>,
         out: Option<std::path::PathBuf>,
         progress: Option<Bound<'_, PyAny>>,
+        checkpoint_every: Option<f64>,
     ) -> PyResult<()> {
         let t_end = t_end.unwrap_or(self.inner.scene().time.t_end);
         if !(t_end.is_finite()) {
             return Err(PyValueError::new_err(format!("t_end: expected a finite number, got {t_end}")));
         }
+        if let Some(c) = checkpoint_every {
+            if !(c.is_finite() && c >= 0.0) {
+                return Err(PyValueError::new_err(format!("checkpoint_every: expected a time >= 0 s, got {c}")));
+            }
+        }
         let mut output = match &out {
             Some(dir) => Some(Output::create(dir, self.inner.scene().output_interval()).map_err(to_py)?),
             None => None,
         };
+        let mut ckpt = output.as_ref().map(|o| {
+            let every = checkpoint_every.unwrap_or(o.interval);
+            with_sim!(&self.inner, s => Checkpoints::new(s, o, every, None))
+        });
         let start_steps = with_sim!(&self.inner, s => s.n_steps);
+        let mut good_steps = start_steps;
         let mut last_report = Instant::now();
         loop {
             let inner = &mut self.inner;
-            let out_ref = &mut output;
-            let done = py
-                .detach(|| -> crate::Result<bool> {
-                    with_sim!(inner, s => {
+            let (out_ref, ck_ref, good) = (&mut output, &mut ckpt, &mut good_steps);
+            let done = py.detach(|| -> crate::Result<bool> {
+                with_sim!(inner, s => {
+                    let r = (|| {
                         if let Some(o) = out_ref.as_mut() {
                             o.maybe_write(s, s.n_steps == start_steps)?;
                         }
@@ -161,23 +193,39 @@ impl PySimulation {
                         loop {
                             let steps_done = s.n_steps - start_steps;
                             if s.time >= t_end * (1.0 - 1e-12) || max_steps.is_some_and(|m| steps_done >= m) {
-                                if let Some(o) = out_ref.as_mut() {
+                                if let (Some(o), Some(c)) = (out_ref.as_mut(), ck_ref.as_mut()) {
+                                    c.save_final(s, o)?;
                                     o.maybe_write(s, true)?;
                                 }
                                 return Ok(true);
                             }
                             s.step_to(t_end)?;
-                            if let Some(o) = out_ref.as_mut() {
+                            *good = s.n_steps;
+                            if let (Some(o), Some(c)) = (out_ref.as_mut(), ck_ref.as_mut()) {
                                 o.maybe_write(s, false)?;
+                                if c.due(s) {
+                                    c.save(s, o)?;
+                                }
                             }
                             if t0.elapsed() > Duration::from_millis(100) {
                                 return Ok(false);
                             }
                         }
-                    })
+                    })();
+                    if let (Err(Error::Numerical { .. }), Some(o), Some(c)) = (&r, out_ref.as_ref(), ck_ref.as_mut()) {
+                        let _ = c.save_last_good(s, *good, o);
+                    }
+                    r
                 })
-                .map_err(to_py)?;
-            py.check_signals()?;
+            });
+            let done = done.map_err(to_py)?;
+            if let Err(e) = py.check_signals() {
+                if let (Some(o), Some(c)) = (output.as_ref(), ckpt.as_mut()) {
+                    let inner = &self.inner;
+                    py.detach(|| with_sim!(inner, s => c.save_final(s, o))).map_err(to_py)?;
+                }
+                return Err(e);
+            }
             if let Some(p) = &progress {
                 if done || last_report.elapsed() > Duration::from_millis(500) {
                     last_report = Instant::now();

@@ -47,11 +47,16 @@ def test_run_defaults_output_folder_to_out_scene(run_cli, tmp_path):
 def test_blow_up_stops_with_step_time_particle_and_keeps_frames(run_cli, tmp_path):
     out = tmp_path / "o"
     # Gravity 1e5 m/s² drives the column through the floor within a few hundred steps.
-    r = run_cli("run", "dam-break-2d", "--out", str(out), "--set", "gravity=[0, -1e5]", "--set", "output_interval=5e-5")
+    r = run_cli(
+        "run", "dam-break-2d", "--out", str(out), "--set", "gravity=[0, -1e5]",
+        "--set", 'block.0.initial="uniform"', "--set", "output_interval=5e-5",
+    )  # fmt: skip
     assert r.returncode != 0
     err = r.stderr.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("sphjet: error: step ")
-    assert "t = " in err[0] and "particle " in err[0]
+    # The error is the last line; before it, only the lines about checkpointing the last good state.
+    assert err[-1].startswith("sphjet: error: step ")
+    assert "t = " in err[-1] and "particle " in err[-1]
+    assert all("checkpoint" in line for line in err[:-1]), err
     assert "panicked" not in r.stderr and "Traceback" not in r.stderr
     frames = sorted((out / "frames").glob("*.vtu"))
     assert len(frames) >= 2

@@ -37,6 +37,11 @@ class Simulation(_core.Simulation):
         """Build from scene TOML text."""
         return cls(None, overrides, toml=text)
 
+    @classmethod
+    def load(cls, path: str | PathLike) -> "Simulation":
+        """Continue a run from a checkpoint written by ``save`` or by ``sphjet run`` (bit-identically)."""
+        return cls(checkpoint=str(path))
+
     def write_vtu(self, path: str | PathLike) -> None:
         """Write the current particles to a VTU file through meshio (atomically)."""
         from .io import write_vtu

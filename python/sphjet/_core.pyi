@@ -18,7 +18,9 @@ class Simulation:
         overrides: dict[str, Any] | None = None,
         *,
         toml: str | None = None,
+        checkpoint: str | PathLike[str] | None = None,
     ) -> None: ...
+    def save(self, path: str | PathLike[str]) -> None: ...
     def step(self, n: int = 1) -> None: ...
     def run(
         self,
@@ -26,6 +28,7 @@ class Simulation:
         max_steps: int | None = None,
         out: str | PathLike[str] | None = None,
         progress: bool | Callable[[float, float], Any] | None = None,
+        checkpoint_every: float | None = None,
     ) -> None: ...
     @property
     def time(self) -> float: ...
