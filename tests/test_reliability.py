@@ -181,3 +181,35 @@ def test_python_run_checkpoints_at_frames_and_at_the_end(tmp_path):
     assert_same_state(sim, end)
     with pytest.raises(ValueError, match="checkpoint_every"):
         sim.run(out=tmp_path / "o", checkpoint_every=-1.0)
+
+
+def test_full_disk_is_one_clear_error_and_the_last_checkpoint_survives(tmp_path):
+    """A file-size limit (RLIMIT_FSIZE, with SIGXFSZ ignored) makes writes past it fail as a
+    full disk would, without root. The jets' particle count grows, so later checkpoints outgrow
+    the limit while the first ones fit."""
+    import resource
+
+    limit = 120_000
+
+    def limit_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
+    out = tmp_path / "o"
+    exe = shutil.which("sphjet")
+    args = ["run", "impinging-jets", "--set", "dx=0.0005", "--t-end", "0.004", "--set", "output_interval=0.0005"]
+    cmd = [exe, *args] if exe else [sys.executable, "-m", "sphjet.cli", *args]
+    r = subprocess.run(
+        [*cmd, "--out", str(out)], cwd=tmp_path, capture_output=True, text=True, timeout=300, preexec_fn=limit_files
+    )
+    assert r.returncode == 1, r.stderr
+    err = r.stderr.strip().splitlines()
+    error = [line for line in err if line.startswith("sphjet: error: ")]
+    assert len(error) == 1, err
+    assert "File too large" in error[0] and str(out) in error[0], error[0]
+    assert "panicked" not in r.stderr and "Traceback" not in r.stderr
+    good = sphjet.Simulation.load(out / "checkpoint.sphjet")
+    assert 0 < good.time < 0.004
+    assert (out / "checkpoint.sphjet").stat().st_size <= limit
+    leftovers = [p.name for p in out.rglob("*") if ".tmp-" in p.name]
+    assert leftovers == []
