@@ -188,12 +188,15 @@ impl Reader<'_> {
         if count > (1usize << 40) / T::SIZE.max(1) {
             return Err(self.corrupt(format!("section `{name}`: implausible length {count}")));
         }
-        let mut out = Vec::with_capacity(count);
+        // Grown slice by slice, never reserved from the stored count: a corrupted count then
+        // ends in a "truncated" error at the end of the file, not in a huge allocation.
+        let mut out = Vec::new();
         let per = (1 << 20) / T::SIZE.max(1);
         let mut left = count;
         while left > 0 {
             let k = left.min(per);
             let bytes = self.raw(k * T::SIZE)?;
+            out.reserve(k);
             out.extend(bytes.chunks_exact(T::SIZE).map(T::get));
             left -= k;
         }

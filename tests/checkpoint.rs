@@ -179,3 +179,71 @@ fn failed_write_keeps_the_previous_file_and_leaves_no_temporary() {
     assert!(e.contains("x.sphjet"), "{e}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// xorshift64*: a fixed-seed generator, so a failure names a reproducible case.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+#[test]
+fn mutated_checkpoints_are_refused_without_panics() {
+    let (path, bytes) = saved_file("fuzz");
+    let mut rng = Rng(0x5eed_cafe);
+    let (mut refused, mut loaded, mut unchanged) = (0, 0, 0);
+    let cases = 3000;
+    for case in 0..cases {
+        let mut b = bytes.clone();
+        match case % 4 {
+            // Flip a few random bits anywhere.
+            0 => {
+                for _ in 0..1 + rng.below(4) {
+                    let k = rng.below(b.len());
+                    b[k] ^= 1 << rng.below(8);
+                }
+            }
+            // Overwrite 8 bytes with an extreme value (lengths, counts, sizes).
+            1 => {
+                let k = rng.below(b.len() - 8);
+                let v = [u64::MAX, 1 << 40, 0, 1 << 62, rng.next()][rng.below(5)];
+                b[k..k + 8].copy_from_slice(&v.to_le_bytes());
+            }
+            // Truncate.
+            2 => b.truncate(rng.below(b.len())),
+            // Mutate the JSON header's text (dimension, counts, scene).
+            _ => {
+                let end = 20 + u64::from_le_bytes(b[12..20].try_into().unwrap()) as usize;
+                let k = 20 + rng.below(end - 20);
+                b[k] = b"0123456789{}[]\",:-e.9x "[rng.below(23)];
+            }
+        }
+        if b == bytes {
+            unchanged += 1;
+            continue;
+        }
+        std::fs::write(&path, &b).unwrap();
+        let outcome = std::panic::catch_unwind(|| checkpoint::load(&path).map(|_| ()));
+        match outcome {
+            Ok(Ok(())) => loaded += 1,
+            Ok(Err(e)) => {
+                assert!(!e.to_string().is_empty());
+                refused += 1;
+            }
+            Err(_) => panic!("case {case}: loading a mutated checkpoint panicked"),
+        }
+    }
+    println!(
+        "mutated checkpoints: {cases} cases, {unchanged} left the bytes unchanged, {refused} refused with an error, {loaded} loaded, 0 panics"
+    );
+    // The checksum lets no mutation through that changed the bytes covered by it.
+    assert_eq!(loaded, 0, "a mutated checkpoint loaded");
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+}
