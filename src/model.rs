@@ -43,6 +43,8 @@ pub struct Model {
     pub artificial_viscosity: Option<ArtificialViscosity>,
     pub artificial_stress: Option<ArtificialStress>,
     pub xsph: Option<f64>,
+    /// δ of the density-diffusion term, when enabled.
+    pub density_diffusion: Option<f64>,
     pub slip: Slip,
     pub clamp_wall_pressure: bool,
     pub cfl: f64,
@@ -94,6 +96,7 @@ impl Model {
                 inv_w_dx: 1.0 / s.kernel.w(s.dx, h, s.dim),
             }),
             xsph: s.terms.xsph.enabled.then_some(s.terms.xsph.epsilon),
+            density_diffusion: s.terms.density_diffusion.enabled.then_some(s.terms.density_diffusion.delta),
             slip: s.walls.slip,
             clamp_wall_pressure: s.walls.clamp_negative_pressure,
             cfl: s.time.cfl,
@@ -127,6 +130,9 @@ impl Model {
         }
         if self.xsph.is_some() {
             t.push("xsph");
+        }
+        if self.density_diffusion.is_some() {
+            t.push("density_diffusion");
         }
         if self.gravity.iter().any(|g| *g != 0.0) {
             t.push("gravity");

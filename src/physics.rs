@@ -21,15 +21,17 @@ pub trait TermSet: Send + Sync + 'static {
     const VISCOSITY: bool;
     const ARTIFICIAL_VISCOSITY: bool;
     const XSPH: bool;
+    const DIFFUSION: bool;
 }
 
 /// A [`TermSet`] from four flags: artificial stress, laminar viscosity, artificial viscosity, XSPH.
-pub struct Terms<const S: bool, const V: bool, const A: bool, const X: bool>;
-impl<const S: bool, const V: bool, const A: bool, const X: bool> TermSet for Terms<S, V, A, X> {
+pub struct Terms<const S: bool, const V: bool, const A: bool, const X: bool, const DD: bool>;
+impl<const S: bool, const V: bool, const A: bool, const X: bool, const DD: bool> TermSet for Terms<S, V, A, X, DD> {
     const STRESS: bool = S;
     const VISCOSITY: bool = V;
     const ARTIFICIAL_VISCOSITY: bool = A;
     const XSPH: bool = X;
+    const DIFFUSION: bool = DD;
 }
 
 /// Particles per rayon task: large enough to amortise scheduling, small enough to balance.
@@ -53,6 +55,10 @@ pub struct PairConstants<const D: usize> {
     pub gamma7: bool,
     pub gamma: f64,
     pub clamp_wall_pressure: bool,
+    /// 2 δ h c0 of the density-diffusion term.
+    pub diffusion: f64,
+    /// ρ0 g / c0²: the hydrostatic density gradient removed from the diffused difference.
+    pub hydrostatic_drho: Vector<D>,
 }
 
 impl<const D: usize> PairConstants<D> {
@@ -75,6 +81,8 @@ impl<const D: usize> PairConstants<D> {
             gamma7: m.eos.gamma == 7.0,
             gamma: m.eos.gamma,
             clamp_wall_pressure: m.clamp_wall_pressure,
+            diffusion: 2.0 * m.density_diffusion.unwrap_or(0.0) * m.h * m.eos.c0,
+            hydrostatic_drho: Vector::<D>::from_iterator(m.gravity.iter().copied()) * (m.eos.rho0 / (m.eos.c0 * m.eos.c0)),
         }
     }
 
@@ -324,6 +332,13 @@ fn particle_rates<K: Kernel, T: TermSet, const D: usize>(
         let fluid_j = p.kind[j] == FLUID;
         // Continuity (7).
         drho += m_j * vij.dot(&gw);
+        // δ-SPH: 2δhc0 (ρ_j − ρ_i − Δρ_H) (x_ji·∇_iW)/(r² + 0.01h²) m_j/ρ_j, where the
+        // hydrostatic difference Δρ_H = ρ0 g·x_ji/c0² is taken out so a fluid at rest under
+        // gravity is not diffused (fluid pairs only: wall densities are extrapolated).
+        if T::DIFFUSION && fluid_j {
+            let drho_dyn = rho_j - rho_i + c.hydrostatic_drho.dot(&xij);
+            drho -= c.diffusion * drho_dyn * r2 * fw / (r2 + c.eps_h2) * m_j / rho_j;
+        }
         // Pressure bracket of (13), with artificial stress and Π_ij inside it.
         let mut bracket = if fluid_j { pi_term } else { pi_term_wall } + p.p[j] / (rho_j * rho_j);
         if T::STRESS {

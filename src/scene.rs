@@ -254,6 +254,9 @@ pub struct Terms {
     pub artificial_stress: ArtificialStress,
     #[serde(default)]
     pub xsph: Xsph,
+    /// δ-SPH density diffusion in the continuity equation.
+    #[serde(default)]
+    pub density_diffusion: DensityDiffusion,
 }
 impl Default for Terms {
     fn default() -> Self {
@@ -262,7 +265,29 @@ impl Default for Terms {
             artificial_viscosity: Default::default(),
             artificial_stress: Default::default(),
             xsph: Default::default(),
+            density_diffusion: Default::default(),
         }
+    }
+}
+
+/// Density diffusion (Molteni & Colagrossi 2009) with the hydrostatic part of the density
+/// difference taken out (Fourtakas et al. 2019): δ h c0 Σ_j ψ_ij·∇W_ij m_j/ρ_j between fluid
+/// particles. Damps the high-frequency pressure noise of weakly compressible SPH.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DensityDiffusion {
+    #[serde(default)]
+    pub enabled: bool,
+    /// δ; 0.1 is the customary value.
+    #[serde(default = "d_delta")]
+    pub delta: f64,
+}
+fn d_delta() -> f64 {
+    0.1
+}
+impl Default for DensityDiffusion {
+    fn default() -> Self {
+        Self { enabled: false, delta: d_delta() }
     }
 }
 
@@ -758,6 +783,13 @@ impl Scene {
             return Err(Error::input(
                 "terms.xsph.epsilon",
                 format!("expected a value in [0, 1], got {}", self.terms.xsph.epsilon),
+            ));
+        }
+        non_negative("terms.density_diffusion.delta", self.terms.density_diffusion.delta)?;
+        if self.terms.density_diffusion.delta > 1.0 {
+            return Err(Error::input(
+                "terms.density_diffusion.delta",
+                format!("expected a value in [0, 1], got {}", self.terms.density_diffusion.delta),
             ));
         }
         positive("time.t_end", self.time.t_end)?;

@@ -66,33 +66,33 @@ pub struct Simulation<const D: usize> {
     scratch: PermuteScratch<D>,
 }
 
-/// Which fused loop a model needs: one `match` over the enabled terms (and kernel), so each
-/// combination is compiled on its own and disabled terms cost nothing.
+/// Which fused loop a model needs: one branch per enabled-term combination (and kernel), so
+/// each combination is compiled on its own and disabled terms cost nothing.
 macro_rules! dispatch_terms {
     ($k:ty, $m:expr, $f:ident, $($arg:expr),*) => {{
-        let s = $m.artificial_stress.is_some();
-        let v = $m.viscosity != crate::model::Viscosity::Inviscid;
-        let a = $m.artificial_viscosity.is_some();
-        let x = $m.xsph.is_some();
-        match (s, v, a, x) {
-            (false, false, false, false) => $f::<$k, Terms<false, false, false, false>, D>($($arg),*),
-            (false, false, false, true) => $f::<$k, Terms<false, false, false, true>, D>($($arg),*),
-            (false, false, true, false) => $f::<$k, Terms<false, false, true, false>, D>($($arg),*),
-            (false, false, true, true) => $f::<$k, Terms<false, false, true, true>, D>($($arg),*),
-            (false, true, false, false) => $f::<$k, Terms<false, true, false, false>, D>($($arg),*),
-            (false, true, false, true) => $f::<$k, Terms<false, true, false, true>, D>($($arg),*),
-            (false, true, true, false) => $f::<$k, Terms<false, true, true, false>, D>($($arg),*),
-            (false, true, true, true) => $f::<$k, Terms<false, true, true, true>, D>($($arg),*),
-            (true, false, false, false) => $f::<$k, Terms<true, false, false, false>, D>($($arg),*),
-            (true, false, false, true) => $f::<$k, Terms<true, false, false, true>, D>($($arg),*),
-            (true, false, true, false) => $f::<$k, Terms<true, false, true, false>, D>($($arg),*),
-            (true, false, true, true) => $f::<$k, Terms<true, false, true, true>, D>($($arg),*),
-            (true, true, false, false) => $f::<$k, Terms<true, true, false, false>, D>($($arg),*),
-            (true, true, false, true) => $f::<$k, Terms<true, true, false, true>, D>($($arg),*),
-            (true, true, true, false) => $f::<$k, Terms<true, true, true, false>, D>($($arg),*),
-            (true, true, true, true) => $f::<$k, Terms<true, true, true, true>, D>($($arg),*),
-        }
+        let flags = (
+            $m.artificial_stress.is_some(),
+            $m.viscosity != crate::model::Viscosity::Inviscid,
+            $m.artificial_viscosity.is_some(),
+            $m.xsph.is_some(),
+            $m.density_diffusion.is_some(),
+        );
+        terms_rec!($k, $f, ($($arg),*), [flags.0, flags.1, flags.2, flags.3, flags.4], [])
     }};
+}
+
+/// Expands `$f::<$k, Terms<..>, D>(args)` for every combination of the runtime flags.
+macro_rules! terms_rec {
+    ($k:ty, $f:ident, $args:tt, [], [$($b:tt),*]) => {
+        $f::<$k, Terms<$($b),*>, D> $args
+    };
+    ($k:ty, $f:ident, $args:tt, [$head:expr $(, $rest:expr)*], [$($b:tt),*]) => {
+        if $head {
+            terms_rec!($k, $f, $args, [$($rest),*], [$($b,)* true])
+        } else {
+            terms_rec!($k, $f, $args, [$($rest),*], [$($b,)* false])
+        }
+    };
 }
 
 fn evaluate_with<K: Kernel, T: physics::TermSet, const D: usize>(model: &Model, grid: &Grid<D>, p: &mut Particles<D>) {
