@@ -147,8 +147,14 @@ def _notes(name, recs, s):
                 "finer the lattice, the more layers and the larger the region reached by t = 1 s, so the error rises with resolution. "
                 f"The mean profile stays right (slope {100 * abs(fin['dp_dy_over_minus_rho0_g'] - 1):.1f} % off). Plain WCSPH has no "
                 "term that damps this (the scene's artificial "
-                "viscosity α = 0.1 shrinks with h); δ-SPH density diffusion or a relaxed (non-square) initial packing are the usual cures."
+                "viscosity α = 0.1 shrinks with h)."
             )
+        lines.append(
+            "The scene runs with δ-SPH density diffusion (δ = 0.1, hydrostatic part removed; docs/model.md). Without it the "
+            "compressed square lattice rearranges along the diagonals after t ≈ 0.5 s into a checkerboard of ±5 % pressure noise, "
+            "growing with resolution: RMS 3.8 % of ρ0 g H at 80 across at t = 1 s, measured before the term existed (to see it: "
+            "`sphjet run hydrostatic-2d --set dx=0.0025 --set terms.density_diffusion.enabled=false`)."
+        )
     elif name == "dam-break":
         comp = fin["compared"]["K&O 1996"]
         lines.append(
@@ -355,7 +361,7 @@ def write_report(docs, out, records, summaries, stability, claims, info):
     L.append("")
     why = {
         "taylor-green": "plain WCSPH with zero-mean pressure is tensile-unstable; the vortex is lost from t ≈ 0.15 s at every resolution (no background pressure in the engine)",
-        "hydrostatic": "the square lattice under compression rearranges after t ≈ 0.5 s (checkerboard pressure noise), more so the finer the lattice; the mean profile is right",
+        "hydrostatic": "pressure noise of the compressed lattice that density diffusion does not remove at this resolution",
         "dam-break": "the computed front converges ahead of both experiments (gate removal and floor conditions of the experiments are not modelled); no time shift applied",
     }
     missed = [n for n, s_ in summaries.items() if not s_["bound_met_at_finest"]]
@@ -794,10 +800,11 @@ def _engine_section(summaries, stability, claims):
         "Taylor-Green scene p_b ≈ P0. Not tested here: the engine has no such key."
     )
     items.append(
-        "**No density diffusion (hydrostatic tank, shear flows).** The tank's square lattice rearranges under compression "
-        "(checkerboard pressure noise growing from t ≈ 0.5 s at 40 and 80 across) and the shear flows' continuity density slowly "
-        "drifts. A δ-SPH term (Molteni & Colagrossi 2009; Antuono et al. 2010: dρ_i/dt += δ h c0 Σ_j ψ_ij·∇_i W_ij V_j, δ ≈ 0.1) "
-        "would be a fifth optional, const-generic term of the loop."
+        "**Density diffusion (hydrostatic tank).** Without it the tank's square lattice rearranges under compression "
+        "(checkerboard pressure noise growing from t ≈ 0.5 s at 40 and 80 across; 3.8 % RMS of ρ0 g H at 80 across). The engine "
+        "now has δ-SPH as a fifth optional, const-generic term (`terms.density_diffusion`, Molteni & Colagrossi 2009 with the "
+        "hydrostatic part of the density difference removed after Fourtakas et al. 2019), enabled in `hydrostatic-2d` only; "
+        "the shear flows, the dam break and the jets run without it, as the seed paper's model has none."
     )
     tank = (claims or {}).get("sealed_tank")
     if tank:
