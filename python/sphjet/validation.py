@@ -1298,6 +1298,51 @@ def print_table(records, summaries, file=sys.stdout):
         )
 
 
+def update(args) -> int:
+    """Rerun args.cases and merge them into the full run stored in args.out."""
+    out = Path(args.out)
+    try:
+        old_records = json.loads((out / "results.json").read_text())
+        old_summary = json.loads((out / "summary.json").read_text())
+        stability = json.loads((out / "stability.json").read_text())
+        claims = json.loads((out / "claims.json").read_text())
+    except (OSError, ValueError) as e:
+        print(f"sphjet validate --update: needs a previous full run in {out} ({e})", file=sys.stderr)
+        return 2
+    if not args.cases or args.quick:
+        print("sphjet validate --update: name the CASEs to rerun (full ladders; --quick is not allowed)", file=sys.stderr)
+        return 2
+    t_start = time.perf_counter()
+    info = old_summary["info"]
+    print(f"sphjet validate --update: {', '.join(args.cases)}; {machine()['cpu']}, {threads()} threads", flush=True)
+    new = []
+    for name in args.cases:
+        print(f"{name}:", flush=True)
+        new += run_case(name, quick=False, log=lambda s: print(s, flush=True))
+    records = [r for r in old_records if r["case"] not in args.cases] + new
+    order = {n: i for i, n in enumerate(CASES)}
+    records.sort(key=lambda r: order.get(r["case"], len(order)))
+    write_json(out / "results.json", records)
+    from . import validation_plots as vp
+
+    summaries, plots = {}, old_summary.get("plots", {})
+    for name in dict.fromkeys(r["case"] for r in records):
+        recs = [r for r in records if r["case"] == name]
+        summaries[name] = case_summary(name, recs)
+        if name in args.cases:
+            plots[name] = vp.case_plots(name, recs, summaries[name], out)
+    updated = info.setdefault("updated", [])
+    updated.append({"cases": list(args.cases), "wall_seconds": time.perf_counter() - t_start, "date": time.strftime("%Y-%m-%d")})
+    write_json(out / "summary.json", {"info": info, "cases": summaries, "plots": plots})
+    print_table(records, summaries)
+    if not args.no_docs:
+        from .validation_report import write_report
+
+        path = write_report(Path(args.docs) if args.docs else ROOT / "docs", out, records, summaries, stability, claims, info)
+        print(f"sphjet validate: wrote {path}", flush=True)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="sphjet validate", description="Speed against error on analytic and experimental cases; stability on hard cases.")
     ap.add_argument("cases", nargs="*", metavar="CASE", help=f"cases to run (default: all): {', '.join(CASES)}")
@@ -1306,7 +1351,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="out/validation", help="output folder (default out/validation)")
     ap.add_argument("--docs", default=None, help="regenerate DOCS/validation.md (default: the repository's docs/ on a full run)")
     ap.add_argument("--no-docs", action="store_true", help="do not write docs/validation.md")
+    ap.add_argument(
+        "--update",
+        action="store_true",
+        help="rerun only the named CASEs and merge them into the previous full run in --out (its other cases, stability "
+        "and claims are kept), then regenerate docs/validation.md",
+    )
     args = ap.parse_args(argv)
+    if args.update:
+        return update(args)
     unknown = [c for c in args.cases if c not in CASES]
     if unknown:
         print(f"sphjet validate: unknown case {', '.join(unknown)}; expected one of {', '.join(CASES)}", file=sys.stderr)

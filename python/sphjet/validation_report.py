@@ -336,6 +336,13 @@ def write_report(docs, out, records, summaries, stability, claims, info):
         "(the pytest `tests/test_validation.py`); `sphjet validate CASE...` runs chosen cases; `--stability` the stability section "
         "alone. The code is `python/sphjet/validation.py` (cases, measures), `validation_plots.py`, `validation_report.py` (this page)."
     )
+    for u in info.get("updated", []):
+        L.append("")
+        L.append(
+            f"Updated {u['date']}: the case(s) {', '.join(u['cases'])} were rerun after an engine change and merged into the full "
+            f"run with `sphjet validate {' '.join(u['cases'])} --update` ({u['wall_seconds'] / 60:.1f} min); every other number on "
+            "this page is from the full run above."
+        )
     L.append("")
     L.append("Resolution is the number of particles across each case's characteristic length; every ladder refines by 2. The observed "
              "order is the least-squares slope of −log(error) against log(resolution) over the ladder.")
