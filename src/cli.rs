@@ -44,7 +44,7 @@ enum Command {
         set: Vec<String>,
         /// Write DIR/checkpoint.sphjet every T seconds of simulated time (default: at every
         /// output frame; 0 for only on interrupts and faults).
-        #[arg(long, value_name = "T")]
+        #[arg(long, value_name = "T", allow_negative_numbers = true)]
         checkpoint_every: Option<f64>,
         /// Continue the run whose output folder is DIR from its checkpoint (bit-identically).
         #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "set", "out"])]

@@ -97,6 +97,9 @@ def test_bad_override_values_are_value_errors():
         (["run", "/nonexistent/scene.toml"], "/nonexistent/scene.toml"),
         (["run", "dam-break-2d", "--threads", "0"], "--threads"),
         (["show", "dam-break-2d", "--set", "time.cfl=abc"], "time.cfl"),
+        (["run", "dam-break-2d", "--checkpoint-every", "-1"], "--checkpoint-every: expected a time >= 0 s"),
+        (["run", "--resume", "/nonexistent/run"], "/nonexistent/run/checkpoint.sphjet"),
+        (["run", "dam-break-2d", "--set", "guards.density_band=0"], "guards.density_band"),
     ],
 )
 def test_cli_refuses_bad_input_with_one_line(run_cli, args, expected):
