@@ -144,6 +144,11 @@ def test_short_low_resolution_run_of_the_scene(run_cli, tmp_path):
     assert j["sheet_normal_angle_to_y_deg"] < 2.0
     assert 0.8 < j["sheet_speed_over_jet_speed"] < 1.2
     assert (out / "views.png").stat().st_size > 10_000
+    # The animation: one GIF frame per output frame, at most 40.
+    from PIL import Image
+
+    with Image.open(out / "views.gif") as gif:
+        assert gif.n_frames == min(40, summary["frames"])
     assert "sphjet: jets: sheet normal" in r.stderr
 
 

@@ -1,6 +1,7 @@
 """The ``sphjet`` console script: the Rust command-line runner (``sphjet._core.cli_main``),
 followed, for runs with flux probes (the impinging jets), by the sheet diagnostics
-(``summary.json`` gains a ``jets`` section) and the two views as ``views.png``."""
+(``summary.json`` gains a ``jets`` section), the two views as ``views.png`` and their
+animation over the run's frames as ``views.gif``."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from . import _core
 
 def _post_process_jets(out_dir: Path) -> None:
     from .analysis import jets
-    from .plots import jet_views
+    from .plots import jet_animation, jet_views
 
     summary_path = out_dir / "summary.json"
     result = jets.analyse(out_dir)
@@ -25,6 +26,7 @@ def _post_process_jets(out_dir: Path) -> None:
     os.replace(tmp, summary_path)
     _, _, frame = jets.load_run(out_dir)
     jet_views(frame, out_dir / "views.png", title=f"{summary['scene']}, t = {summary['time'] * 1e3:.2f} ms")
+    jet_animation(out_dir, out_dir / "views.gif")
     if "error" in result:
         print(f"sphjet: jets: {result['error']}; views in {out_dir / 'views.png'}", file=sys.stderr)
         return

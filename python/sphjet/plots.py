@@ -57,6 +57,54 @@ def jet_views(mesh, path, title="", vmax=None):
     plt.close(fig)
 
 
+def jet_animation(out_dir, path, max_frames=40, fps=8):
+    """GIF of the two views over a run's frames (at most ``max_frames``, evenly picked), on
+    fixed axes and a fixed speed scale so the sheet's growth reads from frame to frame.
+    Written atomically; returns the number of frames drawn."""
+    from matplotlib.animation import PillowWriter
+
+    from .io import read_frames
+
+    plt = _pyplot()
+    frames = list(read_frames(out_dir))
+    if not frames:
+        return 0
+    pick = np.unique(np.linspace(0, len(frames) - 1, min(max_frames, len(frames))).round().astype(int))
+    # Axes and colour scale from the last frame, which holds the largest sheet.
+    last = frames[-1][1]
+    fluid_last = np.asarray(last.point_data["kind"]).ravel() == 0
+    xl = np.asarray(last.points)[fluid_last] * 1e3
+    vl = np.linalg.norm(np.asarray(last.point_data["velocity"])[fluid_last], axis=1)
+    vmax = float(np.percentile(vl, 99.5)) if len(vl) else 1.0
+    lims = [(xl[:, a].min() - 1.0, xl[:, a].max() + 1.0) if len(xl) else (-1.0, 1.0) for a in range(3)]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp.gif")
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(tmp), dpi=80):
+        for k in pick:
+            t, mesh = frames[k]
+            fluid = np.asarray(mesh.point_data["kind"]).ravel() == 0
+            x = np.asarray(mesh.points)[fluid] * 1e3
+            speed = np.linalg.norm(np.asarray(mesh.point_data["velocity"])[fluid], axis=1)
+            for ax, (i, j), name in zip(axes, [(0, 1), (0, 2)], ["jets' plane (along z)", "sheet (along y)"]):
+                ax.clear()
+                order = np.argsort(x[:, 3 - i - j])
+                ax.scatter(x[order, i], x[order, j], c=speed[order], s=0.5, cmap="viridis", vmin=0, vmax=vmax, linewidths=0)
+                ax.set_xlim(*lims[i])
+                ax.set_ylim(*lims[j])
+                ax.set_aspect("equal")
+                ax.set_xlabel(f"{'xyz'[i]} (mm)")
+                ax.set_ylabel(f"{'xyz'[j]} (mm)")
+                ax.set_title(name)
+                _scale_bar(ax, 5.0, "5 mm")
+            fig.suptitle(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+            writer.grab_frame()
+    plt.close(fig)
+    os.replace(tmp, path)
+    return len(pick)
+
+
 def _save(fig, path):
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.png")
