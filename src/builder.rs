@@ -4,30 +4,132 @@ use crate::eos::Tait;
 use crate::error::{Error, Result};
 use crate::grid::Vector;
 use crate::particles::{Particles, FLUID, WALL};
-use crate::scene::{side_axis, Initial, Scene};
+use crate::scene::{side_axis, Initial, Scene, WallBox};
 use std::f64::consts::PI;
 
-/// Particles needed by the scene, counted before anything is allocated.
+/// Particles needed by the scene, counted before anything is allocated: blocks and walls
+/// exactly, nozzle buffers, and in a scene without an outflow region every particle its nozzles
+/// inject up to `time.t_end` (none leave; at most the domain's volume / dx^D of them).
+/// Infinite when a count overflows, so a huge request is refused rather than built.
 pub fn estimate_particles(s: &Scene) -> f64 {
     let d = s.dim;
     let mut n = 0.0;
     for b in &s.blocks {
-        n += (0..d).map(|a| ((b.max[a] - b.min[a]) / s.dx).round().max(1.0)).product::<f64>();
+        n += (0..d).map(|a| axis_count_f(b.min[a], b.max[a], s.dx)).product::<f64>();
     }
     let layers = s.wall_layers() as f64;
     for w in &s.wall_boxes {
-        let inner: f64 = (0..d).map(|a| ((w.max[a] - w.min[a]) / s.dx).round().max(1.0)).product();
-        let outer: f64 = (0..d)
-            .map(|a| ((w.max[a] - w.min[a]) / s.dx).round().max(1.0) + if s.periodic(a) { 0.0 } else { 2.0 * layers })
-            .product();
-        n += outer - inner;
+        // Points of the padded box minus those in no enabled side, summed slab by slab (the
+        // difference of two products would cancel to nothing for a box of 1e20 spacings):
+        // Π o − Π r = Σ_a (Π_{b<a} r_b) (o_a − r_a) (Π_{b>a} o_b).
+        let sides = wall_sides(s, w, d);
+        let inner: Vec<f64> = (0..d).map(|a| axis_count_f(w.min[a], w.max[a], s.dx)).collect();
+        let pad: Vec<f64> = (0..d).map(|a| if s.periodic(a) { 0.0 } else { layers }).collect();
+        let outer: Vec<f64> = (0..d).map(|a| inner[a] + 2.0 * pad[a]).collect();
+        let on: Vec<f64> = (0..d).map(|a| pad[a] * (sides[a][0] as u8 + sides[a][1] as u8) as f64).collect();
+        for a in 0..d {
+            let below: f64 = (0..a).map(|b| outer[b] - on[b]).product();
+            let above: f64 = (a + 1..d).map(|b| outer[b]).product();
+            if on[a] > 0.0 {
+                n += below * on[a] * above;
+            }
+        }
     }
-    n
+    let capacity: f64 = (0..d).map(|a| (s.domain.max[a] - s.domain.min[a]) / s.dx).product();
+    for z in &s.nozzles {
+        let across = 0.5 * z.diameter / s.dx + 1.0;
+        let columns = if d == 3 { PI * across * across } else { 2.0 * across };
+        let layers = z.buffer_layers.unwrap_or_else(|| s.wall_layers() + 1) as f64;
+        n += columns * layers;
+        if s.outflow.is_none() {
+            let speed = z.speed.or(s.jet_speed).unwrap_or(0.0);
+            n += (columns * speed * s.time.t_end / s.dx).min(capacity);
+        }
+    }
+    if n.is_nan() {
+        f64::INFINITY
+    } else {
+        n
+    }
+}
+
+/// Lattice points along one axis of [min, max] (as `axis_count`, in floating point).
+fn axis_count_f(min: f64, max: f64, dx: f64) -> f64 {
+    ((max - min) / dx).round().max(1.0)
+}
+
+/// Which sides of a wall box carry particles: `[axis][0]` the − side, `[axis][1]` the + side.
+/// All sides when none are listed; never a periodic axis.
+fn wall_sides(s: &Scene, w: &WallBox, d: usize) -> Vec<[bool; 2]> {
+    let mut enabled = vec![[false; 2]; d];
+    for a in 0..d {
+        if !s.periodic(a) && w.sides.is_empty() {
+            enabled[a] = [true, true];
+        }
+    }
+    for sd in &w.sides {
+        if let Some((a, sign)) = side_axis(sd) {
+            if a < d && !s.periodic(a) {
+                enabled[a][(sign > 0) as usize] = true;
+            }
+        }
+    }
+    enabled
 }
 
 /// Lattice coordinates along one axis: min + (i + ½) dx for i in 0..count.
 fn axis_count(min: f64, max: f64, dx: f64) -> usize {
     ((max - min) / dx).round().max(1.0) as usize
+}
+
+/// Calls `f` at the points of a wall box's padded lattice that lie in an enabled side, in the
+/// order of `lattice` (axis 0 fastest), without visiting the interior: the work is proportional
+/// to the particles made, whatever the size of the box.
+fn wall_lattice<const D: usize>(
+    min: &[f64],
+    inner: [isize; D],
+    pad: [isize; D],
+    sides: &[[bool; 2]],
+    dx: f64,
+    f: &mut impl FnMut(Vector<D>),
+) {
+    let mut idx = [0isize; D];
+    wall_level::<D>(D - 1, false, &mut idx, min, &inner, &pad, sides, dx, f);
+}
+
+/// One axis of `wall_lattice`; `on_side`: a higher axis already puts the point in a side.
+#[allow(clippy::too_many_arguments)]
+fn wall_level<const D: usize>(
+    a: usize,
+    on_side: bool,
+    idx: &mut [isize; D],
+    min: &[f64],
+    inner: &[isize; D],
+    pad: &[isize; D],
+    sides: &[[bool; 2]],
+    dx: f64,
+    f: &mut impl FnMut(Vector<D>),
+) {
+    // Off every side so far and no lower axis with a side: only this axis's sides can hold points.
+    let lower = (0..a).any(|b| pad[b] > 0 && (sides[b][0] || sides[b][1]));
+    let all = on_side || lower;
+    for (range, side) in [(-pad[a]..0, sides[a][0]), (0..inner[a], false), (inner[a]..inner[a] + pad[a], sides[a][1])] {
+        if !(all || side) {
+            continue;
+        }
+        for i in range {
+            idx[a] = i;
+            if a > 0 {
+                wall_level::<D>(a - 1, on_side || side, idx, min, inner, pad, sides, dx, f);
+            } else if on_side || side {
+                let mut x = Vector::<D>::zeros();
+                for b in 0..D {
+                    x[b] = min[b] + (idx[b] as f64 + 0.5) * dx;
+                }
+                f(x);
+            }
+        }
+    }
 }
 
 fn lattice<const D: usize>(
@@ -112,42 +214,29 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
         return Err(Error::input("block", "the scene has no fluid particles"));
     }
     let layers = s.wall_layers() as isize;
-    let all_sides: Vec<String> =
-        ["-x", "+x", "-y", "+y", "-z", "+z"].iter().take(2 * D).map(|s| s.to_string()).collect();
     for (wi, w) in s.wall_boxes.iter().enumerate() {
-        let sides = if w.sides.is_empty() { &all_sides } else { &w.sides };
-        let mut enabled = vec![[false; 2]; D];
-        for sd in sides {
-            if let Some((a, sign)) = side_axis(sd) {
-                if a < D && !s.periodic(a) {
-                    enabled[a][(sign > 0) as usize] = true;
-                }
-            }
-        }
+        let sides = wall_sides(s, w, D);
         let mut vel = Vector::<D>::zeros();
         for (a, v) in w.velocity.iter().enumerate() {
             vel[a] = *v;
         }
         let mut inner = [0isize; D];
-        let mut lo = [0isize; D];
-        let mut counts = [0isize; D];
+        let mut pad = [0isize; D];
         for a in 0..D {
-            inner[a] = axis_count(w.min[a], w.max[a], dx) as isize;
-            let pad = if s.periodic(a) { 0 } else { layers };
-            lo[a] = -pad;
-            counts[a] = inner[a] + 2 * pad;
+            // Only the sides are built, so a side may face a box too wide to count in integers.
+            let c = axis_count_f(w.min[a], w.max[a], dx);
+            if c > 1e15 {
+                return Err(Error::input(
+                    format!("wall.{wi}.max"),
+                    format!("expected a box at most 1e15 spacings wide, got {c:.3e} on axis {a}"),
+                ));
+            }
+            inner[a] = c as isize;
+            pad[a] = if s.periodic(a) { 0 } else { layers };
         }
-        lattice::<D>(&w.min, counts, lo, dx, |idx, x| {
-            let mut on_enabled = false;
-            for a in 0..D {
-                if idx[a] < 0 && enabled[a][0] || idx[a] >= inner[a] && enabled[a][1] {
-                    on_enabled = true;
-                }
-            }
-            if on_enabled {
-                p.push(x, vel, eos.rho0, eos.rho0 * vol, WALL);
-                source.push(format!("wall.{wi}"));
-            }
+        wall_lattice::<D>(&w.min, inner, pad, &sides, dx, &mut |x| {
+            p.push(x, vel, eos.rho0, eos.rho0 * vol, WALL);
+            source.push(format!("wall.{wi}"));
         });
     }
     check_overlap(s, &p, &source)?;

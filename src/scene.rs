@@ -543,12 +543,18 @@ pub fn scene_source(name_or_path: &str) -> Result<(String, String)> {
     let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
     Err(Error::input(
         "scene",
-        format!("no built-in scene or file named `{name_or_path}` (built-in: {})", names.join(", ")),
+        format!("no built-in scene or file named `{}` (built-in: {})", printable(name_or_path), names.join(", ")),
     ))
 }
 
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// `s` with control characters escaped (`\n`, `\r`, ...), so a key or value quoted in a
+/// message keeps the message on one line and shows what was written.
+fn printable(s: &str) -> String {
+    s.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
 }
 
 /// Parse a `--set` value as a TOML literal; anything that is not one is taken as a string.
@@ -564,8 +570,13 @@ pub fn apply_override(tree: &mut toml::Value, key: &str, raw: &str) -> Result<()
     let path = ALIASES.iter().find(|(a, _)| *a == key).map(|(_, p)| *p).unwrap_or(key);
     let parts: Vec<&str> = path.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err(Error::input(key, "expected KEY=VALUE with KEY a name or dotted path such as time.cfl"));
+        let field = if key.is_empty() { "override".to_string() } else { printable(key) };
+        return Err(Error::input(
+            field,
+            format!("key `{}`: expected KEY=VALUE with KEY a name or dotted path such as time.cfl", printable(key)),
+        ));
     }
+    let key = &printable(key);
     let mut cur = tree;
     for (depth, part) in parts.iter().enumerate() {
         let last = depth + 1 == parts.len();
@@ -598,7 +609,7 @@ impl Scene {
     /// Parse and validate scene text, applying `overrides` (`(key, value)`) first.
     pub fn parse(origin: &str, text: &str, overrides: &[(String, String)]) -> Result<Scene> {
         let tree: toml::Table = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1).unwrap_or(0);
+            let line = e.span().map(|s| text.bytes().take(s.start).filter(|&b| b == b'\n').count() + 1).unwrap_or(0);
             Error::input(format!("{origin} line {line}"), one_line(e.message()))
         })?;
         if tree.is_empty() {
@@ -615,7 +626,7 @@ impl Scene {
             let path = e.path().to_string();
             let mut field =
                 if path == "." || path.is_empty() { String::new() } else { path.replace('[', ".").replace(']', "") };
-            let msg = one_line(&e.inner().to_string());
+            let msg = printable(&e.inner().to_string());
             // A missing key is reported at its parent table: name the key itself.
             if let Some(key) = msg.strip_prefix("missing field `").and_then(|r| r.split('`').next()) {
                 field = if field.is_empty() { key.to_string() } else { format!("{field}.{key}") };
@@ -623,7 +634,7 @@ impl Scene {
             if field.is_empty() {
                 field = origin.to_string();
             }
-            Error::input(field, msg)
+            Error::input(printable(&field), msg)
         })?;
         scene.validate()?;
         Ok(scene)
@@ -678,6 +689,15 @@ impl Scene {
         vector("domain.min", &self.domain.min, d, false)?;
         vector("domain.max", &self.domain.max, d, false)?;
         for a in 0..d {
+            if !(self.domain.max[a] - self.domain.min[a]).is_finite() {
+                return Err(Error::input(
+                    "domain.max",
+                    format!(
+                        "expected a finite extent on axis {a}, got {} - {}",
+                        self.domain.max[a], self.domain.min[a]
+                    ),
+                ));
+            }
             if self.domain.max[a] <= self.domain.min[a] {
                 return Err(Error::input(
                     "domain.max",
@@ -825,7 +845,8 @@ impl Scene {
             let f = |k: &str| format!("nozzle.{i}.{k}");
             vector(&f("centre"), &n.centre, d, false)?;
             vector(&f("direction"), &n.direction, d, false)?;
-            if n.direction.iter().map(|x| x * x).sum::<f64>().sqrt() < 1e-12 {
+            let big = n.direction.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if big == 0.0 || big * n.direction.iter().map(|x| (x / big).powi(2)).sum::<f64>().sqrt() < 1e-12 {
                 return Err(Error::input(f("direction"), "expected a non-zero vector"));
             }
             positive(&f("diameter"), n.diameter)?;
@@ -937,8 +958,9 @@ impl Scene {
                         return Err(Error::input(
                             f("sides"),
                             format!(
-                                "expected sides among -x, +x, -y, +y{}, got `{s}`",
-                                if d == 3 { ", -z, +z" } else { "" }
+                                "expected sides among -x, +x, -y, +y{}, got `{}`",
+                                if d == 3 { ", -z, +z" } else { "" },
+                                printable(s)
                             ),
                         ))
                     }
@@ -958,13 +980,12 @@ impl Scene {
 
 /// (axis, +1/−1) of a side name such as "-y".
 pub fn side_axis(s: &str) -> Option<(usize, i32)> {
-    let (sign, axis) = s.split_at(1);
-    let sign = match sign {
+    let sign = match s.get(..1)? {
         "-" => -1,
         "+" => 1,
         _ => return None,
     };
-    let axis = match axis {
+    let axis = match &s[1..] {
         "x" => 0,
         "y" => 1,
         "z" => 2,

@@ -124,11 +124,13 @@ impl<const D: usize> Sources<D> {
         let rho0 = s.fluid.rho0;
         let mut nozzles = Vec::new();
         for (k, n) in s.nozzles.iter().enumerate() {
-            let dir = vec_of::<D>(&n.direction).normalize();
+            // Scaled by its largest component first, so [1e300, 1e300] does not overflow.
+            let raw = vec_of::<D>(&n.direction);
+            let dir = (raw / raw.amax()).normalize();
             let speed = n.speed.or(s.jet_speed).unwrap_or(0.0);
             let basis = lateral_basis(&dir);
             let r = 0.5 * n.diameter;
-            let half = (r / dx).ceil() as i64 + 1;
+            let half = ((r / dx).ceil() as i64).saturating_add(1);
             let mut columns = Vec::new();
             let lateral_dims = D - 1;
             let mut idx = vec![-half; lateral_dims];
@@ -170,6 +172,12 @@ impl<const D: usize> Sources<D> {
             // Exact flux: Σ_columns m v / dx = ρ0 V A.
             let area = if D == 3 { PI * r * r } else { n.diameter };
             let sum_v: f64 = columns.iter().map(|(_, v)| v).sum();
+            if !(sum_v > 0.0) {
+                return Err(Error::input(
+                    format!("nozzle.{k}.diameter"),
+                    "every lattice column sits on the rim, where the parabolic profile has no speed; use a smaller dx",
+                ));
+            }
             let mass = rho0 * speed * area * dx / sum_v;
             let layers = n.buffer_layers.unwrap_or_else(|| s.wall_layers() + 1);
             let centre = vec_of::<D>(&n.centre);

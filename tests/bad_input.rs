@@ -284,3 +284,160 @@ fn wall_through_fluid_at_any_offset_is_refused() {
     .expect("parses");
     input_error(Simulation::<2>::new(s), "wall through the fluid, offset lattice");
 }
+
+/// Inputs that tests/fuzz_scenes.rs found panicking or hanging, now each a one-line error
+/// naming the field (`input_error` checks the one line).
+#[test]
+fn fuzz_findings_are_clear_errors() {
+    // An empty or multi-byte side name panicked slicing its first byte.
+    for side in ["\"\"", "\"é\"", "\"-\""] {
+        assert_eq!(override_err("dam-break-2d", "wall.0.sides", &format!("[{side}]")).0, "wall.0.sides", "{side}");
+    }
+    // An empty override key gave an error with an empty field.
+    let (f, m) = override_err("dam-break-2d", "", "1");
+    assert_eq!(f, "override");
+    assert!(m.contains("KEY=VALUE"), "{m}");
+    // Control characters in keys and values broke the message over lines; they are escaped.
+    let (f, m) = parse_err(&format!("{BASE}\n[terms.xsph]\n\"a\\nb\" = 1\n"), "newline in a key");
+    assert_eq!(f, "terms.xsph.a\\nb");
+    assert!(m.contains("unknown field"), "{m}");
+    let (_, m) = override_err("dam-break-2d", "wall.0.sides", "[\"x\\ny\"]");
+    assert!(m.contains("x\\ny"), "{m}");
+    // A syntax error after multi-byte text still names its line.
+    assert_eq!(
+        parse_err(&format!("description = \"é∞\"\n{}", BASE.replace("dim = 2", "dim = = 2")), "utf-8").0,
+        "test scene line 4"
+    );
+}
+
+/// Runs `f` on a thread and fails if it does not return within `secs`: a hang fails the test
+/// instead of stopping the suite.
+fn within<T: Send + 'static>(secs: u64, what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(secs)).unwrap_or_else(|_| panic!("{what}: no answer in {secs} s"))
+}
+
+/// A wall box is built without visiting its interior: a box of 1e8 x 1e8 spacings around a
+/// periodic square (no side can carry particles) and a 1e5 x 1e5 one with only its floor
+/// once took hours.
+#[test]
+fn huge_wall_boxes_build_in_time_proportional_to_their_particles() {
+    let s = Scene::load("taylor-green-2d", &[("wall".into(), "[{ min = [-1e6, -1e6], max = [1e6, 1e6] }]".into())])
+        .expect("valid");
+    let n = within(20, "periodic wall box", move || Simulation::<2>::new(s).map(|s| s.n_particles()));
+    assert_eq!(n.expect("builds"), 2500);
+    let s = Scene::parse(
+        "test scene",
+        &BASE.replace("max = [0.3, 0.3]\nsides = [\"-x\", \"+x\", \"-y\"]", "max = [1000.0, 1000.0]\nsides = [\"-y\"]"),
+        &[],
+    )
+    .expect("valid");
+    let eos = sphjet::model::Model::from_scene(&s).eos;
+    let p = within(20, "floor of a 1e5-spacing box", move || sphjet::builder::build::<2>(&s, &eos).map(|p| p.len()));
+    // 100 fluid particles and 3 layers under 1e5 + 6 columns.
+    assert_eq!(p.expect("builds"), 100 + 3 * 100_006);
+}
+
+/// The refusal of a scene too large for the machine's memory, with the estimate, in well
+/// under a second whatever the request.
+fn refused_as_huge<const D: usize>(s: Scene, what: &str) -> String {
+    let t0 = std::time::Instant::now();
+    let (f, m) = input_error(within(20, what, move || Simulation::<D>::new(s).map(|_| ())), what);
+    assert!(t0.elapsed().as_secs_f64() < 2.0, "{what}: took {:?}", t0.elapsed());
+    assert_eq!(f, "dx", "{what}");
+    assert!(m.contains("particles") && m.contains("GiB") && m.contains("memory"), "{what}: {m}");
+    m
+}
+
+#[test]
+fn huge_requests_are_refused_before_allocation() {
+    // A 3-D scene at a tiny dx: about 1e13 particles.
+    refused_as_huge::<3>(Scene::load("dam-break-3d", &set("dx", "1e-5")).unwrap(), "tiny dx");
+    // Giant extents: a block of 1e8 x 1e8 spacings, and one whose count overflows any integer.
+    for size in ["1e6", "1e300"] {
+        let s = Scene::load(
+            "dam-break-2d",
+            &[("domain.max".into(), format!("[{size}, {size}]")), ("block.0.max".into(), format!("[{size}, {size}]"))],
+        )
+        .unwrap();
+        let m = refused_as_huge::<2>(s, &format!("block of {size} m"));
+        assert!(m.contains("e") || m.contains("inf"), "{m}");
+    }
+    // A wall box of 1e20 m: its shell of 2.4e23 particles once vanished in the difference of
+    // two products of 4e44 and the box was built.
+    let s = Scene::parse(
+        "test scene",
+        &BASE.replace("min = [0.0, 0.0]\nmax = [0.3, 0.3]", "min = [-1e20, -1e20]\nmax = [1e20, 1e20]"),
+        &[],
+    )
+    .unwrap();
+    refused_as_huge::<2>(s, "wall box of 1e20 m");
+    // With only its -x side that box would be small, but its +x side lies 1e22 spacings away.
+    let s = Scene::parse(
+        "test scene",
+        &BASE.replace(
+            "min = [0.0, 0.0]\nmax = [0.3, 0.3]\nsides = [\"-x\", \"+x\", \"-y\"]",
+            "min = [-1e20, 0.0]\nmax = [1e20, 0.3]\nsides = [\"+x\"]",
+        ),
+        &[],
+    )
+    .unwrap();
+    assert_eq!(input_error(Simulation::<2>::new(s), "side 1e22 spacings away").0, "wall.0.max");
+    // A nozzle 1 km across: its buffer columns (once not counted) are refused, not laid.
+    refused_as_huge::<3>(Scene::load("impinging-jets", &set("nozzle.0.diameter", "1e3")).unwrap(), "1 km nozzle");
+    // Without an outflow every injected particle stays: 1e6 s of two jets in a 20 m box.
+    let mut s = Scene::load(
+        "impinging-jets",
+        &[("domain.min".into(), "[-10.0, -10.0, -10.0]".into()), ("domain.max".into(), "[10.0, 10.0, 10.0]".into())],
+    )
+    .unwrap();
+    s.time.t_end = 1e6;
+    let with_outflow = s.clone();
+    s.outflow = None;
+    s.validate().unwrap();
+    refused_as_huge::<3>(s, "jets without outflow for 1e6 s");
+    // With the outflow, what is injected also leaves: only the buffers count, and it builds.
+    let est = sphjet::builder::estimate_particles(&with_outflow);
+    let sim = Simulation::<3>::new(with_outflow).expect("builds");
+    assert!(est >= sim.n_particles() as f64 && est < 4.0 * sim.n_particles() as f64, "{est} vs {}", sim.n_particles());
+}
+
+#[test]
+fn nozzle_and_domain_extremes_are_named() {
+    // A direction of huge components is a direction (it overflowed to NaN when normalised).
+    let s = Scene::load("impinging-jets", &set("nozzle.0.direction", "[1e300, -1e300, 0.0]")).unwrap();
+    let sim = Simulation::<3>::new(s).expect("builds");
+    assert!(sim.particles.v.iter().all(|v| v.iter().all(|x| x.is_finite())));
+    // A parabolic nozzle one dx wide has columns only on its rim, where the speed is zero.
+    let (f, m) = input_error(
+        Simulation::<2>::new(
+            Scene::parse(
+                "test scene",
+                &format!(
+                    "{BASE}\n[[nozzle]]\ncentre = [0.2, 0.2]\ndirection = [1.0, 0.0]\ndiameter = 0.01\nspeed = 1.0\nprofile = \"parabolic\"\n"
+                ),
+                &[],
+            )
+            .expect("valid"),
+        ),
+        "parabolic rim",
+    );
+    assert_eq!(f, "nozzle.0.diameter");
+    assert!(m.contains("parabolic"), "{m}");
+    // A domain of infinite extent; on a periodic axis its NaN count of spacings once passed
+    // the whole-number check and the scene was built with an infinite period.
+    for scene in ["dam-break-2d", "taylor-green-2d"] {
+        let (f, m) = input_error(
+            Scene::load(
+                scene,
+                &[("domain.min".into(), "[-1e308, -1e308]".into()), ("domain.max".into(), "[1e308, 1e308]".into())],
+            ),
+            "infinite extent",
+        );
+        assert_eq!(f, "domain.max", "{scene}");
+        assert!(m.contains("finite extent on axis 0"), "{scene}: {m}");
+    }
+}
