@@ -21,6 +21,32 @@ fn status_kb(field: &str) -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
+/// CPU seconds (user + system) of the whole process so far: with other work on the machine
+/// this is steadier than wall time (which counts time spent waiting for a core).
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the ")" that closes the command name: utime and stime are the 12th and 13th.
+    let rest = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Hand memory the build freed (the builder's many small allocations) back to the OS, so that
+/// the step's peak measures what the step holds, not the allocator's leftovers.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn trim_heap() -> bool {
+    extern "C" {
+        fn malloc_trim(pad: usize) -> i32;
+    }
+    // SAFETY: glibc's malloc_trim takes a byte count and only releases free memory.
+    unsafe { malloc_trim(0) == 1 }
+}
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn trim_heap() -> bool {
+    false
+}
+
 /// Reset VmHWM to the current RSS (Linux ≥ 4.0); false if not allowed.
 fn reset_peak() -> bool {
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
@@ -95,12 +121,14 @@ fn main() {
     for _ in 0..warmup {
         sim.step().expect("step");
     }
+    let trimmed = trim_heap();
     let reset = reset_peak();
-    let t1 = Instant::now();
+    let (t1, c1) = (Instant::now(), cpu_seconds());
     for _ in 0..steps {
         sim.step().expect("step");
     }
     let secs = t1.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - c1;
     let step_peak_kb = status_kb("VmHWM:").unwrap_or(0);
     if let Some(path) = dump {
         write_dump(&sim, &path);
@@ -108,12 +136,13 @@ fn main() {
     let per = |kb: u64| (kb.saturating_sub(base_kb) * 1024) as f64 / n as f64;
     println!(
         "{{\"scene\": \"{scene}\", \"dx\": {dx:e}, \"h_over_dx\": {}, \"n\": {n}, \"n_fluid\": {n_fluid}, \
-         \"threads\": {}, \"steps\": {steps}, \"seconds\": {secs:.6}, \"particle_steps_per_second\": {:.6e}, \
+         \"threads\": {}, \"steps\": {steps}, \"seconds\": {secs:.6}, \"cpu_seconds\": {cpu:.2}, \"cpu_ns_per_particle_step\": {:.1}, \"particle_steps_per_second\": {:.6e}, \
          \"ns_per_particle_step\": {:.3}, \"build_seconds\": {build_s:.3}, \"base_kb\": {base_kb}, \
-         \"build_peak_kb\": {build_peak_kb}, \"step_peak_kb\": {step_peak_kb}, \"peak_reset\": {reset}, \
+         \"build_peak_kb\": {build_peak_kb}, \"step_peak_kb\": {step_peak_kb}, \"peak_reset\": {reset}, \"heap_trimmed\": {trimmed}, \
          \"build_peak_bytes_per_particle\": {:.1}, \"step_peak_bytes_per_particle\": {:.1}}}",
         sim.model.h / dx,
         rayon::current_num_threads(),
+        1e9 * cpu / (n * steps) as f64,
         (n * steps) as f64 / secs,
         1e9 * secs / (n * steps) as f64,
         per(build_peak_kb),

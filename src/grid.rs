@@ -17,12 +17,13 @@ pub type Vector<const D: usize> = SVector<f64, D>;
 /// Largest number of cells along one axis (keeps cell keys within 60 bits).
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;
 
-/// A contiguous range of sorted particles and the shift to add to x_i − x_j for them.
+/// A contiguous range of sorted particles and the shift to add to x_i − x_j for them, as an
+/// index into [`Grid::shifts`] (12 bytes a segment instead of 8 + 8 D).
 #[derive(Clone, Copy, Debug)]
-pub struct Segment<const D: usize> {
+pub struct Segment {
     pub start: u32,
     pub end: u32,
-    pub shift: Vector<D>,
+    pub shift: u32,
 }
 
 /// The grid's fixed geometry: periodic axes and the domain box they wrap in.
@@ -44,8 +45,9 @@ pub struct Grid<const D: usize> {
     support2: f64,
     /// Sorted position → previous position (apply to every array after `rebuild`).
     pub perm: Vec<u32>,
+    /// Cell key of each particle in the order given to `rebuild` (not sorted: the sorted key
+    /// of position i is keys[perm[i]], which saves a second array).
     keys: Vec<u64>,
-    scratch_keys: Vec<u64>,
     /// Occupied cells in key order: key and first sorted index.
     cell_keys: Vec<u64>,
     cell_start: Vec<u32>,
@@ -55,7 +57,9 @@ pub struct Grid<const D: usize> {
     slot_of: Vec<u32>,
     /// CSR: segments of cell slot s are seg[seg_offset[s]..seg_offset[s+1]].
     seg_offset: Vec<u32>,
-    seg: Vec<Segment<D>>,
+    seg: Vec<Segment>,
+    /// Periodic shifts by code: digit a (base 3) of the code is 0, 1, 2 for −L, 0, +L on axis a.
+    shifts: Vec<Vector<D>>,
 }
 
 impl<const D: usize> Grid<D> {
@@ -69,13 +73,13 @@ impl<const D: usize> Grid<D> {
             support2: 0.0,
             perm: Vec::new(),
             keys: Vec::new(),
-            scratch_keys: Vec::new(),
             cell_keys: Vec::new(),
             cell_start: Vec::new(),
             dense_slot: Vec::new(),
             slot_of: Vec::new(),
             seg_offset: Vec::new(),
             seg: Vec::new(),
+            shifts: Vec::new(),
         }
     }
 
@@ -181,8 +185,11 @@ impl<const D: usize> Grid<D> {
         }
 
         // Keys, then the permutation that sorts them (stable: equal keys keep their order).
+        // Into the previous step's buffer: a fresh one would double this array at the peak.
+        let mut keys = std::mem::take(&mut self.keys);
+        keys.clear();
         let me = &*self;
-        let keys: Vec<u64> = x.par_iter().map(|p| me.key_of(&me.cell_coords(p))).collect();
+        keys.par_extend(x.par_iter().map(|p| me.key_of(&me.cell_coords(p))));
         self.keys = keys;
         self.perm.clear();
         self.perm.extend(0..n as u32);
@@ -206,15 +213,13 @@ impl<const D: usize> Grid<D> {
             let keys = &self.keys;
             self.perm.par_sort_by_key(|&i| keys[i as usize]);
         }
-        self.scratch_keys.clear();
-        self.scratch_keys.extend(self.perm.iter().map(|&i| self.keys[i as usize]));
-        std::mem::swap(&mut self.keys, &mut self.scratch_keys);
 
         // Occupied cells.
         self.cell_keys.clear();
         self.cell_start.clear();
         self.slot_of.resize(n, 0);
-        for (i, &k) in self.keys.iter().enumerate() {
+        for i in 0..n {
+            let k = self.keys[self.perm[i] as usize];
             if self.cell_keys.last() != Some(&k) {
                 self.cell_keys.push(k);
                 self.cell_start.push(i as u32);
@@ -230,30 +235,32 @@ impl<const D: usize> Grid<D> {
             }
         }
 
-        // Neighbour segments of every occupied cell, built in parallel blocks of cells.
-        const BLOCK: usize = 512;
-        let me = &*self;
-        let ncells = me.cell_keys.len();
-        let blocks: Vec<(Vec<Segment<D>>, Vec<u32>)> = (0..ncells.div_ceil(BLOCK))
-            .into_par_iter()
-            .map(|b| {
-                let mut segs = Vec::with_capacity(BLOCK * 9);
-                let mut ends = Vec::with_capacity(BLOCK);
-                for s in b * BLOCK..((b + 1) * BLOCK).min(ncells) {
-                    me.segments_of_cell(me.cell_keys[s], &mut segs);
-                    ends.push(segs.len() as u32);
+        // Neighbour segments of every occupied cell, straight into the previous step's buffers
+        // (sequential: a few lookups per cell, under 1 % of a step; building them in parallel
+        // blocks and concatenating held every segment twice at the peak).
+        self.shifts = (0..3usize.pow(D as u32))
+            .map(|code| {
+                let mut v = Vector::<D>::zeros();
+                let mut c = code;
+                for a in 0..D {
+                    v[a] = (c % 3) as f64 - 1.0;
+                    c /= 3;
+                    v[a] *= self.period[a];
                 }
-                (segs, ends)
+                v
             })
             .collect();
-        self.seg.clear();
-        self.seg_offset.clear();
-        self.seg_offset.push(0);
-        for (segs, ends) in blocks {
-            let base = self.seg.len() as u32;
-            self.seg.extend_from_slice(&segs);
-            self.seg_offset.extend(ends.iter().map(|e| base + e));
+        let mut seg = std::mem::take(&mut self.seg);
+        let mut seg_offset = std::mem::take(&mut self.seg_offset);
+        seg.clear();
+        seg_offset.clear();
+        seg_offset.push(0);
+        for &key in &self.cell_keys {
+            self.segments_of_cell(key, &mut seg);
+            seg_offset.push(seg.len() as u32);
         }
+        self.seg = seg;
+        self.seg_offset = seg_offset;
         Ok(())
     }
 
@@ -281,13 +288,14 @@ impl<const D: usize> Grid<D> {
     }
 
     /// Append the neighbour segments of the cell with this key to `out`.
-    fn segments_of_cell(&self, key: u64, out: &mut Vec<Segment<D>>) {
+    fn segments_of_cell(&self, key: u64, out: &mut Vec<Segment>) {
         let c = self.decode(key);
         let rows = 3usize.pow(D as u32 - 1);
         for r in 0..rows {
             // Offsets on axes 1..D for this row; skip rows outside open axes.
             let mut nc = c;
-            let mut shift = Vector::<D>::zeros();
+            // Shift code of axes 1..D (digit 1 = no shift on every axis), axis 0 added below.
+            let mut shift: u32 = (1..D).map(|a| 3u32.pow(a as u32)).sum();
             let mut code = r;
             let mut ok = true;
             for a in 1..D {
@@ -300,7 +308,11 @@ impl<const D: usize> Grid<D> {
                         break;
                     }
                     // Wrapped from below: the image sits one period lower, so x_i − x_j gains +L.
-                    shift[a] = if v < 0 { self.period[a] } else { -self.period[a] };
+                    if v < 0 {
+                        shift += 3u32.pow(a as u32);
+                    } else {
+                        shift -= 3u32.pow(a as u32);
+                    }
                     nc[a] = v.rem_euclid(self.dims[a] as isize) as usize;
                 } else {
                     nc[a] = v as usize;
@@ -311,41 +323,37 @@ impl<const D: usize> Grid<D> {
             }
             // Along axis 0: merge adjacent unwrapped cells into one contiguous range.
             let n0 = self.dims[0] as isize;
-            let mut run: Option<(u32, u32, f64)> = None;
+            let mut run: Option<(u32, u32, u32)> = None;
             for o in -1..=1isize {
                 let v = c[0] as isize + o;
                 let (cell, s0) = if v < 0 || v >= n0 {
                     if !self.periodic[0] {
                         continue;
                     }
-                    (v.rem_euclid(n0) as usize, if v < 0 { self.period[0] } else { -self.period[0] })
+                    (v.rem_euclid(n0) as usize, if v < 0 { 2 } else { 0 })
                 } else {
-                    (v as usize, 0.0)
+                    (v as usize, 1)
                 };
                 nc[0] = cell;
                 let Some((a, b)) = self.range_of_key(self.key_of(&nc)) else { continue };
                 match run {
                     Some((ra, rb, rs)) if rb == a && rs == s0 => run = Some((ra, b, rs)),
                     Some((ra, rb, rs)) => {
-                        let mut sh = shift;
-                        sh[0] = rs;
-                        out.push(Segment { start: ra, end: rb, shift: sh });
+                        out.push(Segment { start: ra, end: rb, shift: shift + rs });
                         run = Some((a, b, s0));
                     }
                     None => run = Some((a, b, s0)),
                 }
             }
             if let Some((ra, rb, rs)) = run {
-                let mut sh = shift;
-                sh[0] = rs;
-                out.push(Segment { start: ra, end: rb, shift: sh });
+                out.push(Segment { start: ra, end: rb, shift: shift + rs });
             }
         }
     }
 
     /// Neighbour segments of sorted particle `i`.
     #[inline(always)]
-    pub fn segments(&self, i: usize) -> &[Segment<D>] {
+    pub fn segments(&self, i: usize) -> &[Segment] {
         let s = self.slot_of[i] as usize;
         &self.seg[self.seg_offset[s] as usize..self.seg_offset[s + 1] as usize]
     }
@@ -373,7 +381,7 @@ impl<const D: usize> Grid<D> {
             if !keep(s.start, s.end) {
                 continue;
             }
-            let xs = xi + s.shift;
+            let xs = xi + self.shifts[s.shift as usize];
             for j in s.start as usize..s.end as usize {
                 let xij = xs - x[j];
                 let r2 = xij.norm_squared();

@@ -57,9 +57,9 @@ pub struct Particles<const D: usize> {
 #[derive(Clone, Debug, Default)]
 pub struct PermuteScratch<const D: usize> {
     vec: Vec<Vector<D>>,
-    f: Vec<f64>,
+    /// 8-byte words: f64 arrays (as bits) and ids share one buffer.
+    w8: Vec<u64>,
     kind: Vec<u8>,
-    id: Vec<u64>,
     origin: Vec<u16>,
 }
 
@@ -67,6 +67,14 @@ fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32], scratch: &mut Ve
     scratch.clear();
     scratch.par_extend(perm.par_iter().map(|&i| v[i as usize]));
     std::mem::swap(v, scratch);
+}
+
+/// As [`permute`] for f64 through a u64 scratch (gather the bits, copy back), so that f64
+/// arrays and the u64 ids need one 8-byte buffer between them.
+fn permute_f64(v: &mut [f64], perm: &[u32], scratch: &mut Vec<u64>) {
+    scratch.clear();
+    scratch.par_extend(perm.par_iter().map(|&i| v[i as usize].to_bits()));
+    v.par_iter_mut().zip(scratch.par_iter()).for_each(|(a, &b)| *a = f64::from_bits(b));
 }
 
 impl<const D: usize> Particles<D> {
@@ -113,11 +121,11 @@ impl<const D: usize> Particles<D> {
         permute(&mut self.x, perm, &mut s.vec);
         permute(&mut self.v, perm, &mut s.vec);
         permute(&mut self.v_eval, perm, &mut s.vec);
-        permute(&mut self.rho, perm, &mut s.f);
-        permute(&mut self.rho_eval, perm, &mut s.f);
-        permute(&mut self.m, perm, &mut s.f);
+        permute_f64(&mut self.rho, perm, &mut s.w8);
+        permute_f64(&mut self.rho_eval, perm, &mut s.w8);
+        permute_f64(&mut self.m, perm, &mut s.w8);
         permute(&mut self.kind, perm, &mut s.kind);
-        permute(&mut self.id, perm, &mut s.id);
+        permute(&mut self.id, perm, &mut s.w8);
         permute(&mut self.origin, perm, &mut s.origin);
         permute(&mut self.flags, perm, &mut s.kind);
         self.v_visc.par_iter_mut().zip(self.v_eval.par_iter()).for_each(|(a, b)| *a = *b);

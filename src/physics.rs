@@ -82,7 +82,8 @@ impl<const D: usize> PairConstants<D> {
             gamma: m.eos.gamma,
             clamp_wall_pressure: m.clamp_wall_pressure,
             diffusion: 2.0 * m.density_diffusion.unwrap_or(0.0) * m.h * m.eos.c0,
-            hydrostatic_drho: Vector::<D>::from_iterator(m.gravity.iter().copied()) * (m.eos.rho0 / (m.eos.c0 * m.eos.c0)),
+            hydrostatic_drho: Vector::<D>::from_iterator(m.gravity.iter().copied())
+                * (m.eos.rho0 / (m.eos.c0 * m.eos.c0)),
         }
     }
 
