@@ -1,7 +1,9 @@
 //! Throughput of one full `step()` of the 3-D dam break (`dam-break-3d`) at about 10k, 100k
 //! and 1M particles (fluid and walls together), reported by criterion as particle-steps per
 //! second (`Throughput::Elements(n_particles)`), and of the neighbour grid's `rebuild` alone at
-//! about 100k particles.
+//! about 100k particles; the cost of each optional term against a pressure-only step at about
+//! 100k (`terms_100k`); and the DualSPHysics dam-break settings (h = 1.73 dx and 1.3 dx, about
+//! 70k particles, `dualsphysics_like_70k`).
 //!
 //! The sizes come from overriding `dx`: the exact particle count of a scene is computed from
 //! its lattices (see `count_particles`), `dx` is bisected to the target, and the count is
@@ -11,6 +13,8 @@
 //! ```text
 //! cargo bench --bench step -- 'dam_break_3d_step/10k'
 //! cargo bench --bench step -- 'dam_break_3d_step/100k|grid_rebuild'
+//! cargo bench --bench step -- terms_100k                     # each optional term's cost
+//! cargo bench --bench step -- dualsphysics_like              # h = 1.73 dx and 1.3 dx, ~70k
 //! cargo bench --bench step                                   # all, 1M included
 //! ```
 //!
@@ -20,68 +24,26 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput};
 use sphjet::grid::Grid;
-use sphjet::{Scene, Simulation};
+use sphjet::Simulation;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+#[path = "common/mod.rs"]
+mod common;
+
 const SCENE: &str = "dam-break-3d";
 
-fn scene_at(dx: f64) -> Scene {
-    Scene::load(SCENE, &[("dx".to_string(), format!("{dx:e}"))]).expect("dam-break-3d with dx override")
-}
-
-/// Particles `sphjet::builder::build` creates for a scene, without building it: per fluid block
-/// Π round(extent/dx); per wall box the padded lattice minus the part outside no enabled side
-/// (mirrors the builder's lattice rules; checked against `n_particles()` in every benchmark).
-fn count_particles(s: &Scene) -> usize {
-    let d = s.dim;
-    let cells = |lo: f64, hi: f64| ((hi - lo) / s.dx).round().max(1.0) as usize;
-    let mut n = 0;
-    for b in &s.blocks {
-        n += (0..d).map(|a| cells(b.min[a], b.max[a])).product::<usize>();
-    }
-    let layers = s.wall_layers();
-    for w in &s.wall_boxes {
-        let all: Vec<String> = ["-x", "+x", "-y", "+y", "-z", "+z"].iter().take(2 * d).map(|x| x.to_string()).collect();
-        let sides = if w.sides.is_empty() { &all } else { &w.sides };
-        let (mut outer, mut inside) = (1usize, 1usize);
-        for a in 0..d {
-            let inner = cells(w.min[a], w.max[a]);
-            let pad = if s.periodic(a) { 0 } else { layers };
-            let axis = ["x", "y", "z"][a];
-            let lo_on = pad > 0 && sides.iter().any(|x| *x == format!("-{axis}"));
-            let hi_on = pad > 0 && sides.iter().any(|x| *x == format!("+{axis}"));
-            outer *= inner + 2 * pad;
-            inside *= inner + if lo_on { 0 } else { pad } + if hi_on { 0 } else { pad };
-        }
-        n += outer - inside;
-    }
-    n
-}
-
-/// The dx whose particle count is closest to `target` (bisection on log dx; the count falls
-/// monotonically, in steps, as dx grows).
 fn dx_for(target: usize) -> (f64, usize) {
-    let (mut lo, mut hi) = (1e-4f64, 0.1f64); // count(lo) > target > count(hi)
-    for _ in 0..60 {
-        let mid = (lo * hi).sqrt();
-        if count_particles(&scene_at(mid)) > target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let (nl, nh) = (count_particles(&scene_at(lo)), count_particles(&scene_at(hi)));
-    if nl.abs_diff(target) < nh.abs_diff(target) {
-        (lo, nl)
-    } else {
-        (hi, nh)
-    }
+    common::dx_for(SCENE, &[], target)
 }
 
 fn build(dx: f64, expect: usize) -> Simulation<3> {
+    build_with(&[], dx, expect)
+}
+
+fn build_with(overrides: &[(String, String)], dx: f64, expect: usize) -> Simulation<3> {
     let t = Instant::now();
-    let sim = Simulation::<3>::new(scene_at(dx)).expect("build dam-break-3d");
+    let sim = Simulation::<3>::new(common::scene_at(SCENE, overrides, dx)).expect("build dam-break-3d");
     assert_eq!(sim.n_particles(), expect, "count_particles disagrees with the builder at dx = {dx:e}");
     eprintln!(
         "built {SCENE} at dx = {dx:.4e}: {} particles ({} fluid) in {:.2} s",
@@ -133,5 +95,75 @@ fn rebuild_bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step_bench, rebuild_bench);
+fn ov(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
+    pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+}
+
+/// One step of the 3-D dam break at about 100k particles with a single optional term on top of
+/// pressure only (artificial viscosity switched off), and pressure only itself: the difference
+/// in time per step is the term's cost. The same dx for all, so the particles are the same.
+fn terms_bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("terms_100k");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    let base = [("terms.artificial_viscosity.enabled", "false")];
+    let power_law = [
+        ("fluid.rheology", "power-law"),
+        ("fluid.power_law.consistency", "0.01"),
+        ("fluid.power_law.flow_index", "0.5"),
+        ("fluid.power_law.viscosity_min", "1e-4"),
+        ("fluid.power_law.viscosity_max", "0.1"),
+    ];
+    let cases: [(&str, Vec<(&str, &str)>); 6] = [
+        ("pressure_only", vec![]),
+        ("artificial_stress", vec![("artificial_stress", "paper")]),
+        ("morris_viscosity", vec![("viscosity", "0.001")]),
+        ("power_law_viscosity", power_law.to_vec()),
+        ("artificial_viscosity", vec![("terms.artificial_viscosity.enabled", "true")]),
+        ("xsph", vec![("xsph", "true")]),
+    ];
+    let (dx, n) = dx_for(100_000);
+    group.throughput(Throughput::Elements(n as u64));
+    for (label, extra) in cases {
+        let mut o = ov(&base);
+        o.extend(ov(&extra));
+        let mut sim: Option<Simulation<3>> = None;
+        group.bench_function(BenchmarkId::new(label, n), |b| {
+            let sim = sim.get_or_insert_with(|| build_with(&o, dx, n));
+            b.iter(|| sim.step().expect("step"));
+            black_box(sim.time);
+        });
+    }
+    group.finish();
+}
+
+/// The DualSPHysics 3-D dam-break settings as close as sphjet allows: cubic spline,
+/// h = 1.73 dx (support 3.46 dx), about 70k particles with walls, artificial viscosity; and the
+/// same particle count at h = 1.3 dx. Thread count from RAYON_NUM_THREADS (2 on the project's
+/// machine).
+fn dualsphysics_bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("dualsphysics_like_70k");
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    for (label, h) in [("h1.73", "1.73"), ("h1.3", "1.3")] {
+        let o = ov(&[("h_over_dx", h), ("kernel", "cubic")]);
+        let (dx, n) = common::dx_for(SCENE, &o, 70_000);
+        group.throughput(Throughput::Elements(n as u64));
+        let mut sim: Option<Simulation<3>> = None;
+        group.bench_function(BenchmarkId::new(label, n), |b| {
+            let sim = sim.get_or_insert_with(|| build_with(&o, dx, n));
+            b.iter(|| sim.step().expect("step"));
+            black_box(sim.time);
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step_bench, rebuild_bench, terms_bench, dualsphysics_bench);
 criterion_main!(benches);

@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""Scaling of one step of the 3-D dam break from about 10k to 2M particles, 1 and 2 threads,
+with peak memory per particle; prints a Markdown table (docs/performance.md).
+
+Runs the Rust example `perf_step` (build it first: `cargo build --release --example perf_step`)
+once per (size, threads); each run builds the scene, takes `--warmup` steps, then times
+`--steps` steps and reports wall and CPU seconds and VmHWM (see examples/perf_step.rs).
+
+    python3 scripts/perf_scaling.py [--sizes 10000,100000,...] [--threads 1,2] [--json out.json]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXE = os.path.join(ROOT, "target", "release", "examples", "perf_step")
+
+
+def run(n, threads, extra):
+    # Enough steps for about 1e7 particle-steps (at least 3), so small cases are not all noise.
+    steps = max(3, min(200, int(1e7 // n)))
+    cmd = [EXE, "--particles", str(n), "--steps", str(steps), "--warmup", "2", "--threads", str(threads)] + extra
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    d = json.loads(out.strip().splitlines()[-1])
+    d["command"] = " ".join(["target/release/examples/perf_step"] + cmd[1:])
+    return d
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", default="10000,30000,100000,300000,1000000,2000000")
+    ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--set", action="append", default=[], help="scene override KEY=VALUE")
+    ap.add_argument("--json", help="write all results here")
+    a = ap.parse_args()
+    if not os.path.exists(EXE):
+        sys.exit(f"{EXE} missing: cargo build --release --example perf_step")
+    extra = [x for kv in a.set for x in ("--set", kv)]
+    rows = []
+    for n in [int(s) for s in a.sizes.split(",")]:
+        for t in [int(s) for s in a.threads.split(",")]:
+            d = run(n, t, extra)
+            rows.append(d)
+            print(json.dumps(d), file=sys.stderr, flush=True)
+    print("| particles (fluid) | threads | steps | ns/particle-step (wall) | ns/particle-step (CPU) "
+          "| particle-steps/s | peak B/particle (steps) | peak B/particle (build) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for d in rows:
+        print(f"| {d['n']} ({d['n_fluid']}) | {d['threads']} | {d['steps']} | {d['ns_per_particle_step']:.0f} "
+              f"| {d['cpu_ns_per_particle_step']:.0f} | {d['particle_steps_per_second']:.3g} "
+              f"| {d['step_peak_bytes_per_particle']:.0f} | {d['build_peak_bytes_per_particle']:.0f} |")
+    by = {(d["n"], d["threads"]): d for d in rows}
+    print()
+    print("| particles | 1 → 2 threads speed-up | parallel efficiency |")
+    print("|---|---|---|")
+    for (n, t), d in sorted(by.items()):
+        if t == 2 and (n, 1) in by:
+            s = by[(n, 1)]["seconds"] / d["seconds"]
+            print(f"| {n} | {s:.2f} | {100 * s / 2:.0f} % |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
