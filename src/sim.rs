@@ -123,10 +123,15 @@ impl<const D: usize> Simulation<D> {
         if est > limit {
             return Err(Error::input(
                 "dx",
-                format!(
-                    "the scene needs about {est:.3e} particles ({:.1} GiB), more than this machine's memory allows ({limit:.3e}); use a larger dx",
-                    est * crate::BYTES_PER_PARTICLE_ESTIMATE as f64 / (1u64 << 30) as f64
-                ),
+                if est.is_finite() {
+                    format!(
+                        "the scene needs about {est:.3e} particles ({:.1} GiB), more than this machine's memory allows ({limit:.3e}); use a larger dx{}",
+                        est * crate::BYTES_PER_PARTICLE_ESTIMATE as f64 / (1u64 << 30) as f64,
+                        if scene.nozzles.is_empty() { "" } else { ", a shorter time.t_end or an [outflow] region" }
+                    )
+                } else {
+                    format!("the scene needs more particles than can be counted (over 1e308 particles, beyond any GiB figure), more than this machine's memory allows ({limit:.3e}); use a larger dx or smaller blocks")
+                },
             ));
         }
         let mut particles = builder::build::<D>(&scene, &model.eos)?;
