@@ -218,7 +218,11 @@ fn header_json<const D: usize>(sim: &Simulation<D>, extra: &serde_json::Value) -
 }
 
 /// Write the state of `sim` to `w` (see the module docs for the layout).
-pub fn write_to<const D: usize>(sim: &Simulation<D>, extra: &serde_json::Value, w: &mut dyn Write) -> std::io::Result<()> {
+pub fn write_to<const D: usize>(
+    sim: &Simulation<D>,
+    extra: &serde_json::Value,
+    w: &mut dyn Write,
+) -> std::io::Result<()> {
     let header = serde_json::to_vec(&header_json(sim, extra)).map_err(std::io::Error::other)?;
     let mut out = Writer { w, sum: Checksum::new() };
     out.raw(MAGIC)?;

@@ -241,7 +241,12 @@ impl Checkpoints {
     /// After a fault at the step after `good_steps`: rebuild that last good state by replaying
     /// from the newest checkpoint (or the scene's start) and save it. Determinism makes the
     /// replay reproduce the run exactly; its cost is at most one checkpoint interval.
-    pub(crate) fn save_last_good<const D: usize>(&mut self, failed: &Simulation<D>, good_steps: u64, output: &Output) -> Result<()> {
+    pub(crate) fn save_last_good<const D: usize>(
+        &mut self,
+        failed: &Simulation<D>,
+        good_steps: u64,
+        output: &Output,
+    ) -> Result<()> {
         let mut sim = match self.saved_at {
             Some(at) if at == good_steps => return Ok(()),
             Some(at) if at < good_steps => match crate::checkpoint::load(&self.path)?.0 {
@@ -251,16 +256,17 @@ impl Checkpoints {
             .ok_or_else(|| Error::numerical("checkpoint of another dimension"))?,
             _ => Simulation::<D>::new(failed.scene.clone())?,
         };
-        say(format_args!(
-            "sphjet: replaying steps {} to {good_steps} to checkpoint the last good state",
-            sim.n_steps
-        ));
+        say(format_args!("sphjet: replaying steps {} to {good_steps} to checkpoint the last good state", sim.n_steps));
         let t_end = failed.scene.time.t_end;
         while sim.n_steps < good_steps {
             sim.step_to(t_end)?;
         }
         self.save(&sim, output)?;
-        say(format_args!("sphjet: checkpoint of step {good_steps} (t = {:.6e} s) in {}", sim.time, self.path.display()));
+        say(format_args!(
+            "sphjet: checkpoint of step {good_steps} (t = {:.6e} s) in {}",
+            sim.time,
+            self.path.display()
+        ));
         Ok(())
     }
 }

@@ -16,10 +16,7 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
 /// which is synced and renamed over `path` only when everything succeeded. On any failure (a
 /// full disk, a read-only folder, an error from `fill`) the temporary file is removed and
 /// whatever `path` held before is left untouched.
-pub fn atomic_write_with(
-    path: &Path,
-    fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
-) -> Result<()> {
+pub fn atomic_write_with(path: &Path, fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>) -> Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
@@ -176,7 +173,9 @@ impl Output {
 
     /// Reopen `dir` to continue the series described by `state` (from [`Output::state`]).
     pub fn resume(dir: &Path, state: &serde_json::Value) -> Result<Self> {
-        let bad = || Error::input("checkpoint", format!("{}: the output state in the checkpoint is unreadable", dir.display()));
+        let bad = || {
+            Error::input("checkpoint", format!("{}: the output state in the checkpoint is unreadable", dir.display()))
+        };
         let interval = state["interval"].as_f64().ok_or_else(bad)?;
         let next = state["next"].as_f64().ok_or_else(bad)?;
         let frames: Vec<(f64, String)> = serde_json::from_value(state["frames"].clone()).map_err(|_| bad())?;

@@ -1,8 +1,8 @@
 //! Python bindings (`sphjet._core`): the `Simulation` class, scene listing and the CLI entry.
 //! Every engine error becomes an ordinary Python exception; nothing panics across the boundary.
 
-use crate::error::Error;
 use crate::cli::Checkpoints;
+use crate::error::Error;
 use crate::io::Output;
 use crate::scene::{builtin_scenes, Scene};
 use crate::{with_sim, AnySimulation};

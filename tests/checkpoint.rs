@@ -83,10 +83,7 @@ fn power_law_couette_restart_is_bit_identical() {
         "couette-2d",
         &[
             ("fluid.rheology", "\"power-law\""),
-            (
-                "fluid.power_law",
-                "{ consistency = 1e-3, flow_index = 0.6, viscosity_min = 1e-5, viscosity_max = 1.0 }",
-            ),
+            ("fluid.power_law", "{ consistency = 1e-3, flow_index = 0.6, viscosity_min = 1e-5, viscosity_max = 1.0 }"),
         ],
     );
     restart_is_bit_identical::<2>(s, 40, 40, "couette-pl");
@@ -170,7 +167,8 @@ fn failed_write_keeps_the_previous_file_and_leaves_no_temporary() {
     assert!(e.contains(checkpoint::FILE_NAME) && e.contains("No space left"), "{e}");
     assert_eq!(std::fs::read(&path).unwrap(), bytes, "the previous checkpoint must be untouched");
     let dir = path.parent().unwrap();
-    let names: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    let names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
     assert_eq!(names, vec![checkpoint::FILE_NAME.to_string()], "no temporary file may remain");
     // A folder that does not exist (or is not a folder): one clear error.
     let sim = Simulation::<2>::new(scene("dam-break-2d", &[("dx", "0.02")])).unwrap();

@@ -54,7 +54,10 @@ fn fluid_leaving_the_domain_trips() {
     s.particles.v[i][1] = 1e5; // 13 m in the first step, out through domain.max[1] = 3 m
     let e = trip(&mut s);
     assert!(e.contains(&format!("particle {id} (fluid)")), "{e}");
-    assert!(e.starts_with("step 1, ") && e.contains("left the domain on axis 1 at") && e.contains("domain [-0.05, 3]"), "{e}");
+    assert!(
+        e.starts_with("step 1, ") && e.contains("left the domain on axis 1 at") && e.contains("domain [-0.05, 3]"),
+        "{e}"
+    );
 }
 
 #[test]
