@@ -61,7 +61,7 @@ enum Command {
 }
 
 /// One line on stderr; a closed stderr (a parent that went away) must not abort the run.
-fn say(args: std::fmt::Arguments<'_>) {
+pub(crate) fn say(args: std::fmt::Arguments<'_>) {
     let _ = writeln!(std::io::stderr(), "{args}");
 }
 
@@ -193,89 +193,6 @@ pub fn resume_run(dir: &std::path::Path, t_end: Option<f64>, opts: &RunOptions<'
     with_sim!(&mut sim, s => drive(s, &mut output, opts, Some(steps)))
 }
 
-/// Checkpoint bookkeeping of one run writing into an output folder.
-pub(crate) struct Checkpoints {
-    path: PathBuf,
-    every: f64,
-    next: f64,
-    /// Step count of the newest checkpoint on disk (the replay origin after a fault).
-    saved_at: Option<u64>,
-}
-
-impl Checkpoints {
-    /// Checkpoints of `sim` in `output`'s folder every `every` simulated seconds (0: none until
-    /// asked); `saved_at` is the step of a checkpoint already there (a resumed run).
-    pub(crate) fn new<const D: usize>(sim: &Simulation<D>, output: &Output, every: f64, saved_at: Option<u64>) -> Self {
-        Checkpoints {
-            path: output.dir.join(crate::checkpoint::FILE_NAME),
-            every,
-            next: if every > 0.0 { (sim.time / every).floor() * every + every } else { f64::INFINITY },
-            saved_at,
-        }
-    }
-
-    /// Save unless the newest checkpoint already holds this step.
-    pub(crate) fn save_final<const D: usize>(&mut self, sim: &Simulation<D>, output: &Output) -> Result<()> {
-        if self.saved_at == Some(sim.n_steps) {
-            return Ok(());
-        }
-        self.save(sim, output)
-    }
-
-    pub(crate) fn save<const D: usize>(&mut self, sim: &Simulation<D>, output: &Output) -> Result<()> {
-        crate::checkpoint::save(sim, &self.path, &serde_json::json!({ "output": output.state() }))?;
-        self.saved_at = Some(sim.n_steps);
-        Ok(())
-    }
-
-    pub(crate) fn due<const D: usize>(&mut self, sim: &Simulation<D>) -> bool {
-        if self.every <= 0.0 || sim.time < self.next * (1.0 - 1e-9) {
-            return false;
-        }
-        while self.next <= sim.time * (1.0 + 1e-9) {
-            self.next += self.every;
-        }
-        true
-    }
-
-    /// After a fault at the step after `good_steps`: rebuild that last good state by replaying
-    /// from the newest checkpoint (or the scene's start) and save it. Determinism makes the
-    /// replay reproduce the run exactly; its cost is at most one checkpoint interval.
-    pub(crate) fn save_last_good<const D: usize>(
-        &mut self,
-        failed: &Simulation<D>,
-        good_steps: u64,
-        output: &Output,
-    ) -> Result<()> {
-        let mut sim = match self.saved_at {
-            Some(at) if at == good_steps => return Ok(()),
-            Some(at) if at < good_steps => match crate::checkpoint::load(&self.path)?.0 {
-                AnySimulation::D2(s) => downcast::<2, D>(s),
-                AnySimulation::D3(s) => downcast::<3, D>(s),
-            }
-            .ok_or_else(|| Error::numerical("checkpoint of another dimension"))?,
-            _ => Simulation::<D>::new(failed.scene.clone())?,
-        };
-        say(format_args!("sphjet: replaying steps {} to {good_steps} to checkpoint the last good state", sim.n_steps));
-        let t_end = failed.scene.time.t_end;
-        while sim.n_steps < good_steps {
-            sim.step_to(t_end)?;
-        }
-        self.save(&sim, output)?;
-        say(format_args!(
-            "sphjet: checkpoint of step {good_steps} (t = {:.6e} s) in {}",
-            sim.time,
-            self.path.display()
-        ));
-        Ok(())
-    }
-}
-
-fn downcast<const A: usize, const D: usize>(s: Simulation<A>) -> Option<Simulation<D>> {
-    let b: Box<dyn std::any::Any> = Box::new(s);
-    b.downcast::<Simulation<D>>().ok().map(|b| *b)
-}
-
 fn drive<const D: usize>(
     sim: &mut Simulation<D>,
     output: &mut Output,
@@ -284,7 +201,7 @@ fn drive<const D: usize>(
 ) -> Result<()> {
     let t_end = sim.scene.time.t_end;
     let every = opts.checkpoint_every.unwrap_or(output.interval);
-    let mut ckpt = Checkpoints::new(sim, output, every, resumed_at);
+    let mut ckpt = crate::checkpoint::Checkpoints::new(sim, output, every, resumed_at);
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} [{elapsed_precise} < {eta_precise}]")

@@ -1,7 +1,7 @@
 //! Python bindings (`sphjet._core`): the `Simulation` class, scene listing and the CLI entry.
 //! Every engine error becomes an ordinary Python exception; nothing panics across the boundary.
 
-use crate::cli::Checkpoints;
+use crate::checkpoint::Checkpoints;
 use crate::error::Error;
 use crate::io::Output;
 use crate::scene::{builtin_scenes, Scene};

@@ -2,7 +2,7 @@
 //! message saying why; an interrupted write never replaces a good file.
 
 use sphjet::checkpoint;
-use sphjet::{AnySimulation, Scene, Simulation};
+use sphjet::{Scene, Simulation};
 use std::path::{Path, PathBuf};
 
 fn tmpdir(name: &str) -> PathBuf {
@@ -51,19 +51,8 @@ fn restart_is_bit_identical<const D: usize>(s: Scene, n: u64, m: u64, tag: &str)
     checkpoint::save(&straight, &path, &serde_json::json!({"tag": tag})).unwrap();
     straight.run_until(t_end, Some(m), |_| true).unwrap();
 
-    let (any, extra) = checkpoint::load(&path).unwrap();
+    let (mut resumed, extra) = checkpoint::load_as::<D>(&path).unwrap();
     assert_eq!(extra["tag"], tag);
-    let mut resumed = match any {
-        AnySimulation::D2(s) if D == 2 => {
-            let b: Box<dyn std::any::Any> = Box::new(s);
-            *b.downcast::<Simulation<D>>().unwrap()
-        }
-        AnySimulation::D3(s) if D == 3 => {
-            let b: Box<dyn std::any::Any> = Box::new(s);
-            *b.downcast::<Simulation<D>>().unwrap()
-        }
-        _ => panic!("wrong dimension"),
-    };
     assert_eq!(resumed.n_steps, n);
     resumed.run_until(t_end, Some(m), |_| true).unwrap();
     assert_identical(&straight, &resumed);
