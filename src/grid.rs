@@ -1,12 +1,15 @@
 //! Uniform cell grid for neighbour search.
 //!
-//! Cells are at least the kernel support wide. Every rebuild sorts particles by cell (a
-//! counting sort when the grid is dense, a stable sort of occupied cells when it is sparse,
-//! as for jets in a large empty domain) and returns the permutation, which the caller applies
-//! to every particle array. Each occupied cell then gets its list of neighbour *segments*:
-//! contiguous index ranges of sorted particles in the 3^D surrounding cells (cells in a row
-//! along axis 0 are adjacent in memory, so a row is one segment unless it wraps), each with
-//! the periodic shift to add to x_i − x_j. The gather passes loop over these segments.
+//! Cells are half the kernel support wide ([`CELLS_PER_SUPPORT`] = 2), so a particle's
+//! neighbours lie in the 5^D surrounding cells: in 3-D, 15.6 support³ of candidates instead of
+//! the 27 of support-wide cells (−42 % distance tests). Every rebuild sorts particles by cell (a
+//! counting sort when the grid is dense, a stable sort of occupied cells when it is sparse, as
+//! for jets in a large empty domain) and returns the permutation, which the caller applies to
+//! every particle array. Cells in a row along axis 0 are adjacent in memory, so the
+//! neighbourhood of a cell is (2·2+1)^(D−1) contiguous *segments* of sorted particles (two
+//! where a row wraps a periodic edge), each with the periodic shift to add to x_i − x_j. They
+//! are computed when a pass reaches a new cell and kept in a [`NeighbourCells`] cache for the
+//! particles of that cell, not stored for every cell.
 
 use crate::error::{Error, Result};
 use nalgebra::SVector;
@@ -35,6 +38,34 @@ pub struct GridSpec<const D: usize> {
     pub hi: [f64; D],
 }
 
+/// Cells per kernel support along each axis: a neighbour is at most this many cells away.
+pub const CELLS_PER_SUPPORT: usize = 2;
+/// Cells in a neighbourhood row: the cell and [`CELLS_PER_SUPPORT`] on each side.
+const ROW_CELLS: usize = 2 * CELLS_PER_SUPPORT + 1;
+/// Most segments of one cell's neighbourhood: ROW_CELLS^(D−1) rows (D ≤ 3), each in at most
+/// two pieces (a row wraps at one periodic edge at most, as a periodic axis has ≥ ROW_CELLS cells).
+pub const MAX_SEGMENTS: usize = 2 * ROW_CELLS * ROW_CELLS;
+
+/// Source of [`Grid`] rebuild identities, so a [`NeighbourCells`] cache never serves a cell of
+/// another grid or of an earlier rebuild.
+static NEXT_REBUILD: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// The neighbour segments of one cell, cached by a pass while it visits that cell's particles
+/// (consecutive sorted particles share a cell). One per task; it refills itself as needed.
+#[derive(Clone, Debug)]
+pub struct NeighbourCells {
+    rebuild: u64,
+    key: u64,
+    len: usize,
+    seg: [Segment; MAX_SEGMENTS],
+}
+
+impl Default for NeighbourCells {
+    fn default() -> Self {
+        Self { rebuild: 0, key: 0, len: 0, seg: [Segment { start: 0, end: 0, shift: 0 }; MAX_SEGMENTS] }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Grid<const D: usize> {
     origin: [f64; D],
@@ -43,23 +74,27 @@ pub struct Grid<const D: usize> {
     period: [f64; D],
     periodic: [bool; D],
     support2: f64,
+    /// Identity of the last rebuild (0: never built).
+    rebuild_id: u64,
     /// Sorted position → previous position (apply to every array after `rebuild`).
     pub perm: Vec<u32>,
     /// Cell key of each particle in the order given to `rebuild` (not sorted: the sorted key
     /// of position i is keys[perm[i]], which saves a second array).
     keys: Vec<u64>,
-    /// Occupied cells in key order: key and first sorted index.
+    /// Dense grids: first sorted index of each cell key, and n at the end (`total + 1`
+    /// entries). Empty for sparse grids, which use `cell_keys` and `cell_start` instead.
+    dense_begin: Vec<u32>,
+    /// Sparse grids: occupied cells in key order, their first sorted index, and n at the end.
     cell_keys: Vec<u64>,
     cell_start: Vec<u32>,
-    /// Dense lookup key → occupied slot (u32::MAX for empty), when the grid is dense.
-    dense_slot: Vec<u32>,
-    /// Occupied slot of each sorted particle.
-    slot_of: Vec<u32>,
-    /// CSR: segments of cell slot s are seg[seg_offset[s]..seg_offset[s+1]].
-    seg_offset: Vec<u32>,
-    seg: Vec<Segment>,
     /// Periodic shifts by code: digit a (base 3) of the code is 0, 1, 2 for −L, 0, +L on axis a.
     shifts: Vec<Vector<D>>,
+}
+
+impl<const D: usize> Default for Grid<D> {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl<const D: usize> Grid<D> {
@@ -71,14 +106,12 @@ impl<const D: usize> Grid<D> {
             period: [0.0; D],
             periodic: [false; D],
             support2: 0.0,
+            rebuild_id: 0,
             perm: Vec::new(),
             keys: Vec::new(),
+            dense_begin: Vec::new(),
             cell_keys: Vec::new(),
             cell_start: Vec::new(),
-            dense_slot: Vec::new(),
-            slot_of: Vec::new(),
-            seg_offset: Vec::new(),
-            seg: Vec::new(),
             shifts: Vec::new(),
         }
     }
@@ -137,20 +170,16 @@ impl<const D: usize> Grid<D> {
                     (lo, hi)
                 },
             );
-        // Cells a hair wider than the support, so that rounding in the cell index can never put
-        // two particles closer than the support two cells apart.
-        let width = spec.support * (1.0 + 1e-9);
+        // Cells a hair wider than support / CELLS_PER_SUPPORT, so that rounding in the cell
+        // index can never put two particles closer than the support more cells apart.
+        let width = spec.support / CELLS_PER_SUPPORT as f64 * (1.0 + 1e-9);
         let mut total: u128 = 1;
         for a in 0..D {
             if spec.periodic[a] {
                 let len = spec.hi[a] - spec.lo[a];
-                // With exactly 3 cells every cell neighbours every other, so the margin is
-                // not needed there: a period of exactly 3 supports still works.
-                let mut cells = (len / width).floor() as usize;
-                if cells < 3 && (len / spec.support).floor() >= 3.0 {
-                    cells = 3;
-                }
-                if cells < 3 {
+                // A period of exactly 3 supports gives 5 cells (6 less the margin), enough for
+                // a ROW_CELLS row never to meet a cell twice.
+                if (len / spec.support).floor() < 3.0 {
                     return Err(Error::input(
                         "domain",
                         format!(
@@ -160,6 +189,7 @@ impl<const D: usize> Grid<D> {
                         ),
                     ));
                 }
+                let cells = ((len / width).floor() as usize).max(ROW_CELLS);
                 self.origin[a] = spec.lo[a];
                 self.dims[a] = cells;
                 self.inv_cell[a] = cells as f64 / len;
@@ -194,50 +224,39 @@ impl<const D: usize> Grid<D> {
         self.perm.clear();
         self.perm.extend(0..n as u32);
         let dense = total <= (4 * n as u128).max(4096);
+        self.dense_begin.clear();
+        self.cell_keys.clear();
+        self.cell_start.clear();
         if dense {
+            // Counting sort; the prefix counts are the first sorted index of every cell.
             let ncell = total as usize;
-            let mut count = vec![0u32; ncell + 1];
+            let mut begin = std::mem::take(&mut self.dense_begin);
+            begin.resize(ncell + 1, 0);
             for &k in &self.keys {
-                count[k as usize + 1] += 1;
+                begin[k as usize + 1] += 1;
             }
             for c in 0..ncell {
-                count[c + 1] += count[c];
+                begin[c + 1] += begin[c];
             }
-            let mut next = count.clone();
+            let mut next = begin.clone();
             for (i, &k) in self.keys.iter().enumerate() {
                 let slot = &mut next[k as usize];
                 self.perm[*slot as usize] = i as u32;
                 *slot += 1;
             }
+            self.dense_begin = begin;
         } else {
             let keys = &self.keys;
             self.perm.par_sort_by_key(|&i| keys[i as usize]);
-        }
-
-        // Occupied cells.
-        self.cell_keys.clear();
-        self.cell_start.clear();
-        self.slot_of.resize(n, 0);
-        for i in 0..n {
-            let k = self.keys[self.perm[i] as usize];
-            if self.cell_keys.last() != Some(&k) {
-                self.cell_keys.push(k);
-                self.cell_start.push(i as u32);
+            for i in 0..n {
+                let k = self.keys[self.perm[i] as usize];
+                if self.cell_keys.last() != Some(&k) {
+                    self.cell_keys.push(k);
+                    self.cell_start.push(i as u32);
+                }
             }
-            self.slot_of[i] = (self.cell_keys.len() - 1) as u32;
+            self.cell_start.push(n as u32);
         }
-        self.cell_start.push(n as u32);
-        self.dense_slot.clear();
-        if dense {
-            self.dense_slot.resize(total as usize, u32::MAX);
-            for (s, &k) in self.cell_keys.iter().enumerate() {
-                self.dense_slot[k as usize] = s as u32;
-            }
-        }
-
-        // Neighbour segments of every occupied cell, straight into the previous step's buffers
-        // (sequential: a few lookups per cell, under 1 % of a step; building them in parallel
-        // blocks and concatenating held every segment twice at the peak).
         self.shifts = (0..3usize.pow(D as u32))
             .map(|code| {
                 let mut v = Vector::<D>::zeros();
@@ -250,17 +269,7 @@ impl<const D: usize> Grid<D> {
                 v
             })
             .collect();
-        let mut seg = std::mem::take(&mut self.seg);
-        let mut seg_offset = std::mem::take(&mut self.seg_offset);
-        seg.clear();
-        seg_offset.clear();
-        seg_offset.push(0);
-        for &key in &self.cell_keys {
-            self.segments_of_cell(key, &mut seg);
-            seg_offset.push(seg.len() as u32);
-        }
-        self.seg = seg;
-        self.seg_offset = seg_offset;
+        self.rebuild_id = NEXT_REBUILD.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Ok(())
     }
 
@@ -273,25 +282,36 @@ impl<const D: usize> Grid<D> {
         c
     }
 
-    /// Sorted-index range of the occupied cell with this key, if any.
-    fn range_of_key(&self, key: u64) -> Option<(u32, u32)> {
-        let s = if !self.dense_slot.is_empty() {
-            let s = self.dense_slot[key as usize];
-            if s == u32::MAX {
-                return None;
-            }
-            s as usize
+    /// Sorted-index range of the `cells` consecutive cell keys from `key` (one row piece).
+    #[inline]
+    fn row_range(&self, key: u64, cells: u64) -> (u32, u32) {
+        if !self.dense_begin.is_empty() {
+            let last = self.dense_begin.len() - 1;
+            let at = |k: u64| self.dense_begin[(k as usize).min(last)];
+            (at(key), at(key + cells))
         } else {
-            self.cell_keys.binary_search(&key).ok()?
-        };
-        Some((self.cell_start[s], self.cell_start[s + 1]))
+            // One binary search, then at most `cells` steps over the row's occupied cells.
+            let a = self.cell_keys.partition_point(|&k| k < key);
+            let mut b = a;
+            while b < self.cell_keys.len() && self.cell_keys[b] < key + cells {
+                b += 1;
+            }
+            (self.cell_start[a], self.cell_start[b])
+        }
     }
 
-    /// Append the neighbour segments of the cell with this key to `out`.
-    fn segments_of_cell(&self, key: u64, out: &mut Vec<Segment>) {
+    /// The neighbour segments of the cell with this key, into `out`.
+    fn segments_of_cell(&self, key: u64, out: &mut NeighbourCells) {
         let c = self.decode(key);
-        let rows = 3usize.pow(D as u32 - 1);
-        for r in 0..rows {
+        let reach = CELLS_PER_SUPPORT as isize;
+        out.len = 0;
+        let push = |out: &mut NeighbourCells, start: u32, end: u32, shift: u32| {
+            if end > start {
+                out.seg[out.len] = Segment { start, end, shift };
+                out.len += 1;
+            }
+        };
+        for r in 0..ROW_CELLS.pow(D as u32 - 1) {
             // Offsets on axes 1..D for this row; skip rows outside open axes.
             let mut nc = c;
             // Shift code of axes 1..D (digit 1 = no shift on every axis), axis 0 added below.
@@ -299,8 +319,8 @@ impl<const D: usize> Grid<D> {
             let mut code = r;
             let mut ok = true;
             for a in 1..D {
-                let o = (code % 3) as isize - 1;
-                code /= 3;
+                let o = (code % ROW_CELLS) as isize - reach;
+                code /= ROW_CELLS;
                 let v = c[a] as isize + o;
                 if v < 0 || v >= self.dims[a] as isize {
                     if !self.periodic[a] {
@@ -321,69 +341,136 @@ impl<const D: usize> Grid<D> {
             if !ok {
                 continue;
             }
-            // Along axis 0: merge adjacent unwrapped cells into one contiguous range.
+            // Along axis 0 the row's cells have consecutive keys: one range, or two where it
+            // wraps a periodic edge (the wrapped part first, in cell order).
             let n0 = self.dims[0] as isize;
-            let mut run: Option<(u32, u32, u32)> = None;
-            for o in -1..=1isize {
-                let v = c[0] as isize + o;
-                let (cell, s0) = if v < 0 || v >= n0 {
-                    if !self.periodic[0] {
-                        continue;
-                    }
-                    (v.rem_euclid(n0) as usize, if v < 0 { 2 } else { 0 })
-                } else {
-                    (v as usize, 1)
-                };
-                nc[0] = cell;
-                let Some((a, b)) = self.range_of_key(self.key_of(&nc)) else { continue };
-                match run {
-                    Some((ra, rb, rs)) if rb == a && rs == s0 => run = Some((ra, b, rs)),
-                    Some((ra, rb, rs)) => {
-                        out.push(Segment { start: ra, end: rb, shift: shift + rs });
-                        run = Some((a, b, s0));
-                    }
-                    None => run = Some((a, b, s0)),
-                }
-            }
-            if let Some((ra, rb, rs)) = run {
-                out.push(Segment { start: ra, end: rb, shift: shift + rs });
+            let (lo, hi) = (c[0] as isize - reach, c[0] as isize + reach);
+            let mut range = |out: &mut NeighbourCells, a: isize, b: isize, s0: u32| {
+                nc[0] = a as usize;
+                let (start, end) = self.row_range(self.key_of(&nc), (b - a + 1) as u64);
+                push(out, start, end, shift + s0);
+            };
+            if self.periodic[0] && lo < 0 {
+                range(out, lo + n0, n0 - 1, 2);
+                range(out, 0, hi, 1);
+            } else if self.periodic[0] && hi >= n0 {
+                range(out, lo, n0 - 1, 1);
+                range(out, 0, hi - n0, 0);
+            } else {
+                range(out, lo.max(0), hi.min(n0 - 1), 1);
             }
         }
     }
 
-    /// Neighbour segments of sorted particle `i`.
+    /// Splits the sorted particles into slabs of whole cell layers along the last axis (the
+    /// most significant of the cell key, so each slab is one index range), each at least
+    /// [`CELLS_PER_SUPPORT`] layers thick. A pair (i, j) with j > i has j in i's slab or the
+    /// next one, or, across a periodic last axis, i in the first slab and j in the last; the
+    /// count is made even there, so slabs of equal parity never share a particle of a pair.
+    pub fn layer_slabs(&self, out: &mut Vec<(usize, usize)>) {
+        out.clear();
+        let layers = self.dims[D - 1];
+        let mut count = (layers / CELLS_PER_SUPPORT).max(1);
+        if self.periodic[D - 1] && count > 1 && count % 2 == 1 {
+            count -= 1;
+        }
+        let stride: u64 = self.dims[..D - 1].iter().map(|&d| d as u64).product();
+        let layer_start = |z: usize| {
+            if z >= layers {
+                self.perm.len()
+            } else {
+                self.row_range(z as u64 * stride, 0).0 as usize
+            }
+        };
+        for s in 0..count {
+            let z1 = if s + 1 == count { layers } else { (s + 1) * CELLS_PER_SUPPORT };
+            out.push((layer_start(s * CELLS_PER_SUPPORT), layer_start(z1)));
+        }
+    }
+
+    /// Neighbour segments of sorted particle `i`, from `cells` when it already holds i's cell.
     #[inline(always)]
-    pub fn segments(&self, i: usize) -> &[Segment] {
-        let s = self.slot_of[i] as usize;
-        &self.seg[self.seg_offset[s] as usize..self.seg_offset[s + 1] as usize]
+    pub fn segments<'c>(&self, i: usize, cells: &'c mut NeighbourCells) -> &'c [Segment] {
+        let key = self.keys[self.perm[i] as usize];
+        if cells.rebuild != self.rebuild_id || cells.key != key {
+            self.segments_of_cell(key, cells);
+            cells.rebuild = self.rebuild_id;
+            cells.key = key;
+        }
+        &cells.seg[..cells.len]
     }
 
     /// Calls `f(j, x_ij, r²)` for every particle j (j = i included) within the support of
-    /// sorted particle i, in a fixed order. `x` must be in sorted order.
+    /// sorted particle i, in a fixed order. `x` must be in sorted order. Passes over many
+    /// particles use [`Grid::for_each_neighbor_with`] and one cache per task.
     #[inline(always)]
     pub fn for_each_neighbor<F: FnMut(usize, Vector<D>, f64)>(&self, x: &[Vector<D>], i: usize, f: F) {
-        self.for_each_neighbor_in(x, i, |_, _| true, f)
+        self.for_each_neighbor_in(x, i, &mut NeighbourCells::default(), |_, _| true, f)
     }
 
-    /// As [`Grid::for_each_neighbor`], visiting only the segments `[start, end)` for which
-    /// `keep(start, end)` holds (e.g. those that contain fluid).
+    /// As [`Grid::for_each_neighbor`], with the segments of i's cell cached in `cells`.
+    #[inline(always)]
+    pub fn for_each_neighbor_with<F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        x: &[Vector<D>],
+        i: usize,
+        cells: &mut NeighbourCells,
+        f: F,
+    ) {
+        self.for_each_neighbor_in(x, i, cells, |_, _| true, f)
+    }
+
+    /// As [`Grid::for_each_neighbor_with`], visiting only the segments `[start, end)` for
+    /// which `keep(start, end)` holds (e.g. those that contain fluid).
     #[inline(always)]
     pub fn for_each_neighbor_in<K: Fn(u32, u32) -> bool, F: FnMut(usize, Vector<D>, f64)>(
         &self,
         x: &[Vector<D>],
         i: usize,
+        cells: &mut NeighbourCells,
         keep: K,
         mut f: F,
     ) {
         let xi = x[i];
         let h2 = self.support2;
-        for s in self.segments(i) {
+        for s in self.segments(i, cells) {
             if !keep(s.start, s.end) {
                 continue;
             }
             let xs = xi + self.shifts[s.shift as usize];
             let start = s.start as usize;
             // A slice of the segment: one bounds check per segment, none per candidate.
+            for (k, xj) in x[start..s.end as usize].iter().enumerate() {
+                let xij = xs - xj;
+                let r2 = xij.norm_squared();
+                if r2 < h2 {
+                    f(start + k, xij, r2);
+                }
+            }
+        }
+    }
+
+    /// As [`Grid::for_each_neighbor_in`] for the neighbours j > i only: every pair once, from
+    /// its lower index. Segments wholly below i+1 are skipped without a distance test.
+    #[inline(always)]
+    pub fn for_each_neighbor_above<K: Fn(u32, u32) -> bool, F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        x: &[Vector<D>],
+        i: usize,
+        cells: &mut NeighbourCells,
+        keep: K,
+        mut f: F,
+    ) {
+        let xi = x[i];
+        let h2 = self.support2;
+        let first = i as u32 + 1;
+        for s in self.segments(i, cells) {
+            let start = s.start.max(first);
+            if start >= s.end || !keep(start, s.end) {
+                continue;
+            }
+            let xs = xi + self.shifts[s.shift as usize];
+            let start = start as usize;
             for (k, xj) in x[start..s.end as usize].iter().enumerate() {
                 let xij = xs - xj;
                 let r2 = xij.norm_squared();

@@ -10,7 +10,7 @@
 //! * [`shifting_pass`]: the particle-shifting velocity, a pass of its own that only scenes
 //!   with `terms.shifting` run.
 
-use crate::grid::{Grid, Vector};
+use crate::grid::{Grid, NeighbourCells, Vector};
 use crate::kernel::Kernel;
 use crate::model::{Model, Shifting, Viscosity};
 use crate::particles::{Particles, FLUID, WALL};
@@ -160,13 +160,13 @@ pub fn wall_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid: &Gri
     let (pp, rho_eval) = (SharedMut::new(&mut p.p), SharedMut::new(&mut p.rho_eval));
     let (rho, v_visc) = (SharedMut::new(&mut p.rho), SharedMut::new(&mut p.v_visc));
     let (x, v, v_eval, kind) = (&p.x, &p.v, &p.v_eval, &p.kind);
-    (0..kind.len()).into_par_iter().with_min_len(CHUNK).for_each(|w| {
+    (0..kind.len()).into_par_iter().with_min_len(CHUNK).for_each_init(NeighbourCells::default, |cells, w| {
         if kind[w] != WALL {
             return;
         }
         let (mut sw, mut spw, mut svw) = (0.0, 0.0, Vector::<D>::zeros());
         let mut srx = Vector::<D>::zeros();
-        grid.for_each_neighbor_in(x, w, has_fluid, |j, xwf, r2| {
+        grid.for_each_neighbor_in(x, w, cells, has_fluid, |j, xwf, r2| {
             if kind[j] != FLUID {
                 return;
             }
@@ -239,6 +239,7 @@ pub fn shear_rate_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid
             eta.resize(n, 0.0);
             let pr = &*p;
             eta.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+                let mut cells = NeighbourCells::default();
                 for (o, e) in out.iter_mut().enumerate() {
                     let i = c * CHUNK + o;
                     if pr.kind[i] != FLUID {
@@ -247,7 +248,7 @@ pub fn shear_rate_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid
                     }
                     let vi = pr.v_eval[i];
                     let mut grad = nalgebra::SMatrix::<f64, D, D>::zeros();
-                    grid.for_each_neighbor(&pr.x, i, |j, xij, r2| {
+                    grid.for_each_neighbor_with(&pr.x, i, &mut cells, |j, xij, r2| {
                         if j == i {
                             return;
                         }
@@ -297,10 +298,11 @@ pub fn force_pass<K: Kernel, T: TermSet, const D: usize>(
 ) {
     a.par_chunks_mut(CHUNK).zip(drho.par_chunks_mut(CHUNK)).zip(xsph.par_chunks_mut(CHUNK)).enumerate().for_each(
         |(chunk, ((a, drho), xsph))| {
+            let mut cells = NeighbourCells::default();
             for o in 0..a.len() {
                 let i = chunk * CHUNK + o;
                 let r = if p.kind[i] == FLUID {
-                    particle_rates::<K, T, D>(c, kernel, grid, p, i)
+                    particle_rates::<K, T, D>(c, kernel, grid, p, i, &mut cells)
                 } else {
                     Rates::default()
                 };
@@ -319,6 +321,7 @@ fn particle_rates<K: Kernel, T: TermSet, const D: usize>(
     grid: &Grid<D>,
     p: &Particles<D>,
     i: usize,
+    cells: &mut NeighbourCells,
 ) -> Rates<D> {
     let vi = p.v_eval[i];
     let rho_i = p.rho_eval[i];
@@ -336,7 +339,7 @@ fn particle_rates<K: Kernel, T: TermSet, const D: usize>(
     // compiler drop their bounds checks in the loop.
     let n = p.x.len();
     let (m, rho_e, v_e, kind, prho2) = (&p.m[..n], &p.rho_eval[..n], &p.v_eval[..n], &p.kind[..n], &p.p_over_rho2[..n]);
-    grid.for_each_neighbor(&p.x, i, |j, xij, r2| {
+    grid.for_each_neighbor_with(&p.x, i, cells, |j, xij, r2| {
         if j == i {
             return;
         }
@@ -410,6 +413,7 @@ pub fn shifting_pass<K: Kernel, const D: usize>(
     let w0 = kernel.w(0.0);
     a.par_chunks_mut(CHUNK).zip(drho.par_chunks_mut(CHUNK)).zip(drift.par_chunks_mut(CHUNK)).enumerate().for_each(
         |(chunk, ((a, drho), drift))| {
+            let mut cells = NeighbourCells::default();
             for o in 0..a.len() {
                 let i = chunk * CHUNK + o;
                 if p.kind[i] != FLUID {
@@ -420,7 +424,7 @@ pub fn shifting_pass<K: Kernel, const D: usize>(
                 let mut grad_v = nalgebra::SMatrix::<f64, D, D>::zeros();
                 let mut grad_rho = Vector::<D>::zeros();
                 let mut sum = w0 * p.m[i] / rho_i;
-                grid.for_each_neighbor(&p.x, i, |j, xij, r2| {
+                grid.for_each_neighbor_with(&p.x, i, &mut cells, |j, xij, r2| {
                     if j == i {
                         return;
                     }

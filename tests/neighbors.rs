@@ -491,6 +491,35 @@ fn empty_single_and_reuse() {
     }
 }
 
+/// One `NeighbourCells` cache kept across particles visited in any order and across rebuilds
+/// (the same cell key may mean other particles after a rebuild, or in another grid) gives
+/// exactly the neighbours of an uncached query.
+#[test]
+fn neighbour_cells_cache_follows_cells_rebuilds_and_grids() {
+    let sp = spec(0.1, [true, false, false], [0.0; 3], [1.0, 0.5, 0.5]);
+    let mut rng = Rng(5);
+    let mut cells = sphjet::grid::NeighbourCells::default();
+    let mut other = Grid::<3>::new();
+    let y: Vec<V<3>> = (0..300).map(|_| V::<3>::new(rng.next(), rng.next() * 0.5, rng.next() * 0.5)).collect();
+    other.rebuild(&sp, &y).expect("rebuild");
+    let mut g = Grid::<3>::new();
+    for round in 0..3 {
+        let n = 400 + 300 * round;
+        let x: Vec<V<3>> = (0..n).map(|_| V::<3>::new(rng.next(), rng.next() * 0.5, rng.next() * 0.5)).collect();
+        g.rebuild(&sp, &x).expect("rebuild");
+        let xs: Vec<V<3>> = g.perm.iter().map(|&k| x[k as usize]).collect();
+        // Sorted order (the cache hits), then a stride that changes cell almost every query.
+        for i in (0..n).chain((0..n).map(|k| (k * 37) % n)) {
+            let (mut cached, mut fresh) = (Vec::new(), Vec::new());
+            g.for_each_neighbor_with(&xs, i, &mut cells, |j, _, _| cached.push(j));
+            g.for_each_neighbor(&xs, i, |j, _, _| fresh.push(j));
+            assert_eq!(cached, fresh, "round {round}, particle {i}");
+            // A query on another grid in between must not leave its cell behind.
+            other.for_each_neighbor_with(&y, i % y.len(), &mut cells, |_, _, _| {});
+        }
+    }
+}
+
 /// `Grid::wrap` keeps periodic coordinates in [lo, hi), even for values a hair below lo whose
 /// naive wrap rounds to hi, and leaves open axes alone.
 #[test]
