@@ -15,6 +15,7 @@ pub mod grid;
 pub mod io;
 pub mod kernel;
 pub mod model;
+pub mod pairs;
 pub mod particles;
 pub mod physics;
 pub mod scene;

@@ -91,7 +91,7 @@ impl<const D: usize> PairConstants<D> {
 
     /// Sound speed c0 (ρ/ρ0)^((γ−1)/2).
     #[inline(always)]
-    fn sound_speed(&self, rho: f64) -> f64 {
+    pub(crate) fn sound_speed(&self, rho: f64) -> f64 {
         let r = rho * self.inv_rho0;
         if self.gamma7 {
             self.c0 * r * r * r
@@ -102,7 +102,7 @@ impl<const D: usize> PairConstants<D> {
 
     /// f^n_s with f = W(r)/W(Δx); integer exponent 4 avoids powf.
     #[inline(always)]
-    fn stress_factor(&self, w: f64) -> f64 {
+    pub(crate) fn stress_factor(&self, w: f64) -> f64 {
         let f = w * self.stress_inv_w_dx;
         if self.stress_exponent == 4.0 {
             let f2 = f * f;
@@ -201,27 +201,27 @@ pub fn wall_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid: &Gri
 /// A slice that parallel iterations write at disjoint indices (each index by at most one
 /// iteration, and never read by another while it may be written).
 #[derive(Clone, Copy)]
-struct SharedMut<T> {
+pub(crate) struct SharedMut<T> {
     ptr: *mut T,
     len: usize,
 }
 unsafe impl<T: Send> Send for SharedMut<T> {}
 unsafe impl<T: Send> Sync for SharedMut<T> {}
 impl<T: Copy> SharedMut<T> {
-    fn new(v: &mut [T]) -> Self {
+    pub(crate) fn new(v: &mut [T]) -> Self {
         Self { ptr: v.as_mut_ptr(), len: v.len() }
     }
     /// # Safety
     /// No other iteration writes index `i` during the loop.
     #[inline(always)]
-    unsafe fn read(&self, i: usize) -> T {
+    pub(crate) unsafe fn read(&self, i: usize) -> T {
         assert!(i < self.len);
         unsafe { self.ptr.add(i).read() }
     }
     /// # Safety
     /// Index `i` is written by this iteration only and read by no other.
     #[inline(always)]
-    unsafe fn write(&self, i: usize, v: T) {
+    pub(crate) unsafe fn write(&self, i: usize, v: T) {
         assert!(i < self.len);
         unsafe { self.ptr.add(i).write(v) }
     }
@@ -287,7 +287,23 @@ impl<const D: usize> Default for Rates<D> {
 
 /// The fused pass: dρ/dt, dv/dt and the XSPH correction of every fluid particle, written
 /// straight into `a`, `drho` and `xsph` (zero for other kinds), with no per-step buffer.
+/// Runs [`crate::pairs::force_pass_pairs`], each pair once; [`force_pass_gather`] is the
+/// reference it is tested against.
 pub fn force_pass<K: Kernel, T: TermSet, const D: usize>(
+    c: &PairConstants<D>,
+    kernel: K,
+    grid: &Grid<D>,
+    p: &Particles<D>,
+    a: &mut [Vector<D>],
+    drho: &mut [f64],
+    xsph: &mut [Vector<D>],
+) {
+    crate::pairs::force_pass_pairs::<K, T, D>(c, kernel, grid, p, a, drho, xsph)
+}
+
+/// The fused pass as a gather: every fluid particle sums over all its neighbours and writes
+/// only its own outputs. Twice the pair work of [`force_pass`]; kept as its reference.
+pub fn force_pass_gather<K: Kernel, T: TermSet, const D: usize>(
     c: &PairConstants<D>,
     kernel: K,
     grid: &Grid<D>,
