@@ -124,8 +124,10 @@ impl<const D: usize> Grid<D> {
     fn cell_coords(&self, x: &Vector<D>) -> [usize; D] {
         let mut c = [0usize; D];
         for a in 0..D {
-            let f = ((x[a] - self.origin[a]) * self.inv_cell[a]).floor();
-            c[a] = (f.max(0.0) as usize).min(self.dims[a] - 1);
+            // Truncation is floor for f ≥ 0 (a libm call on baseline x86-64); f < 0 and NaN
+            // give cell 0 as floor-then-clamp did.
+            let f = (x[a] - self.origin[a]) * self.inv_cell[a];
+            c[a] = (if f > 0.0 { f as usize } else { 0 }).min(self.dims[a] - 1);
         }
         c
     }
@@ -189,7 +191,16 @@ impl<const D: usize> Grid<D> {
                         ),
                     ));
                 }
-                let cells = ((len / width).floor() as usize).max(ROW_CELLS);
+                let cells = (len / width).floor();
+                if cells > MAX_CELLS_PER_AXIS as f64 {
+                    return Err(Error::input(
+                        "domain",
+                        format!(
+                            "periodic axis {a} is {len:.3e} m long, more than {MAX_CELLS_PER_AXIS} cells of {width:.3e} m (half the kernel support)"
+                        ),
+                    ));
+                }
+                let cells = (cells as usize).max(ROW_CELLS);
                 self.origin[a] = spec.lo[a];
                 self.dims[a] = cells;
                 self.inv_cell[a] = cells as f64 / len;
@@ -305,12 +316,6 @@ impl<const D: usize> Grid<D> {
         let c = self.decode(key);
         let reach = CELLS_PER_SUPPORT as isize;
         out.len = 0;
-        let push = |out: &mut NeighbourCells, start: u32, end: u32, shift: u32| {
-            if end > start {
-                out.seg[out.len] = Segment { start, end, shift };
-                out.len += 1;
-            }
-        };
         for r in 0..ROW_CELLS.pow(D as u32 - 1) {
             // Offsets on axes 1..D for this row; skip rows outside open axes.
             let mut nc = c;
@@ -345,19 +350,23 @@ impl<const D: usize> Grid<D> {
             // wraps a periodic edge (the wrapped part first, in cell order).
             let n0 = self.dims[0] as isize;
             let (lo, hi) = (c[0] as isize - reach, c[0] as isize + reach);
-            let mut range = |out: &mut NeighbourCells, a: isize, b: isize, s0: u32| {
-                nc[0] = a as usize;
-                let (start, end) = self.row_range(self.key_of(&nc), (b - a + 1) as u64);
-                push(out, start, end, shift + s0);
+            // Cells a..=b of the row, as one segment with axis-0 shift digit s0.
+            let (k_row, digit) = (self.key_of(&nc) - c[0] as u64, shift);
+            let mut range = |a: isize, b: isize, s0: u32| {
+                let (start, end) = self.row_range(k_row + a as u64, (b - a + 1) as u64);
+                if end > start {
+                    out.seg[out.len] = Segment { start, end, shift: digit + s0 };
+                    out.len += 1;
+                }
             };
             if self.periodic[0] && lo < 0 {
-                range(out, lo + n0, n0 - 1, 2);
-                range(out, 0, hi, 1);
+                range(lo + n0, n0 - 1, 2);
+                range(0, hi, 1);
             } else if self.periodic[0] && hi >= n0 {
-                range(out, lo, n0 - 1, 1);
-                range(out, 0, hi - n0, 0);
+                range(lo, n0 - 1, 1);
+                range(0, hi - n0, 0);
             } else {
-                range(out, lo.max(0), hi.min(n0 - 1), 1);
+                range(lo.max(0), hi.min(n0 - 1), 1);
             }
         }
     }

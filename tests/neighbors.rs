@@ -412,6 +412,16 @@ fn shortest_periodic_axis() {
         Err(sphjet::Error::Input { field, .. }) => assert_eq!(field, "domain"),
         other => panic!("expected an input error, got {other:?}"),
     }
+    // So is one of more cells than a key holds (a fuzzed scene had a 1e308 m period, and the
+    // pair pass's slab loop ran over its layers without end).
+    let sp = spec(s, [false, true], [0.0, -1e308], [3.0, 1.0]);
+    match Grid::<2>::new().rebuild(&sp, &[V::<2>::new(1.0, 0.5)]) {
+        Err(sphjet::Error::Input { field, message }) => {
+            assert_eq!(field, "domain");
+            assert!(message.contains("periodic axis 1"), "{message}");
+        }
+        other => panic!("expected an input error, got {other:?}"),
+    }
 }
 
 /// Scene validation accepts a periodic axis of at least 3 supports (6h), so the grid must take
