@@ -1,12 +1,14 @@
-//! The neighbour passes of one rate evaluation, each a gather over the grid in which every
-//! particle writes only its own outputs (bit-identical for any thread count).
+//! The neighbour passes of one rate evaluation, each bit-identical for any thread count: the
+//! gathers, in which every particle writes only its own outputs, and the force pass, which
+//! visits each pair once ([`crate::pairs`]).
 //!
 //! * [`wall_pass`]: Adami, Hu & Adams (2012) wall state (pressure, density, no-slip velocity)
 //!   extrapolated from the fluid.
 //! * [`shear_rate_pass`]: power-law apparent viscosity from an SPH velocity gradient.
 //! * [`force_pass`]: the fused pass — continuity (7), momentum (13) with pressure, artificial
 //!   stress, Morris viscosity and artificial viscosity, and XSPH (12). The terms are chosen at
-//!   compile time through [`TermSet`], so a scene pays only for what it enabled.
+//!   compile time through [`TermSet`], so a scene pays only for what it enabled. Its gather
+//!   form, [`force_pass_gather`], is the reference the pair pass is tested against.
 //! * [`shifting_pass`]: the particle-shifting velocity, a pass of its own that only scenes
 //!   with `terms.shifting` run.
 
