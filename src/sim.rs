@@ -232,7 +232,19 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Advance one step of the current Δt, shortened if needed so time does not pass `t_stop`.
+    ///
+    /// The step runs as one job on a rayon worker thread: its few dozen parallel loops then
+    /// start from inside the pool instead of each being handed over from the calling thread,
+    /// which cost about 2 ms a step in thread wake-ups (a 10k-particle step takes 6 ms).
     pub fn step_to(&mut self, t_stop: f64) -> Result<()> {
+        if rayon::current_thread_index().is_some() {
+            self.step_to_in_pool(t_stop)
+        } else {
+            rayon::scope(|_| self.step_to_in_pool(t_stop))
+        }
+    }
+
+    fn step_to_in_pool(&mut self, t_stop: f64) -> Result<()> {
         let mut dt = self.dt;
         if self.time + dt > t_stop {
             dt = (t_stop - self.time).max(0.0);
