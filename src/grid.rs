@@ -46,6 +46,10 @@ const ROW_CELLS: usize = 2 * CELLS_PER_SUPPORT + 1;
 /// two pieces (a row wraps at one periodic edge at most, as a periodic axis has ≥ ROW_CELLS cells).
 pub const MAX_SEGMENTS: usize = 2 * ROW_CELLS * ROW_CELLS;
 
+/// The pair pass's slab count is a multiple of this where the layers allow: an even number of
+/// slabs of each parity, shared evenly by 2 (or 4) threads.
+pub const SLAB_MULTIPLE: usize = 4;
+
 /// Source of [`Grid`] rebuild identities, so a [`NeighbourCells`] cache never serves a cell of
 /// another grid or of an earlier rebuild.
 static NEXT_REBUILD: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
@@ -376,24 +380,50 @@ impl<const D: usize> Grid<D> {
     /// [`CELLS_PER_SUPPORT`] layers thick. A pair (i, j) with j > i has j in i's slab or the
     /// next one, or, across a periodic last axis, i in the first slab and j in the last; the
     /// count is made even there, so slabs of equal parity never share a particle of a pair.
+    ///
+    /// For load balance the count is a multiple of [`SLAB_MULTIPLE`] where the layers allow
+    /// (so each parity has an even number of slabs), and the cuts fall where the particle
+    /// count is closest to equal shares. Both depend on the grid alone, never on the threads.
     pub fn layer_slabs(&self, out: &mut Vec<(usize, usize)>) {
         out.clear();
         let layers = self.dims[D - 1];
-        let mut count = (layers / CELLS_PER_SUPPORT).max(1);
+        let most = layers / CELLS_PER_SUPPORT;
+        let mut count = if most >= SLAB_MULTIPLE { most - most % SLAB_MULTIPLE } else { most.max(1) };
         if self.periodic[D - 1] && count > 1 && count % 2 == 1 {
             count -= 1;
         }
         let stride: u64 = self.dims[..D - 1].iter().map(|&d| d as u64).product();
+        let n = self.perm.len();
         let layer_start = |z: usize| {
             if z >= layers {
-                self.perm.len()
+                n
             } else {
                 self.row_range(z as u64 * stride, 0).0 as usize
             }
         };
-        for s in 0..count {
-            let z1 = if s + 1 == count { layers } else { (s + 1) * CELLS_PER_SUPPORT };
-            out.push((layer_start(s * CELLS_PER_SUPPORT), layer_start(z1)));
+        let (mut z0, mut start) = (0usize, 0usize);
+        for s in 1..=count {
+            let z1 = if s == count {
+                layers
+            } else {
+                // The first layer at or past an equal share of the particles, kept at least
+                // CELLS_PER_SUPPORT layers from both neighbouring cuts.
+                let target = s * n / count;
+                let (lo, hi) = (z0 + CELLS_PER_SUPPORT, layers - CELLS_PER_SUPPORT * (count - s));
+                let (mut a, mut b) = (lo, hi);
+                while a < b {
+                    let mid = (a + b) / 2;
+                    if layer_start(mid) < target {
+                        a = mid + 1;
+                    } else {
+                        b = mid;
+                    }
+                }
+                a
+            };
+            let end = layer_start(z1);
+            out.push((start, end));
+            (z0, start) = (z1, end);
         }
     }
 

@@ -122,3 +122,38 @@ fn pair_pass_is_bit_identical_for_any_thread_count() {
         assert!(bits(&r) == bits(&one), "{t} threads differ from 1 thread");
     }
 }
+
+/// The invariant the pair pass's parallel writes rest on: the slabs partition the sorted
+/// particles in order, and both particles of every pair (i, j > i) lie in one slab or in two
+/// consecutive ones (or, across a periodic last axis, the first and the last, with an even
+/// count), so slabs of one parity never write the same particle.
+#[test]
+fn slabs_hold_every_pair_within_two_consecutive_slabs() {
+    fn check<const D: usize>(name: &str, s: &Simulation<D>, periodic_last: bool) {
+        let mut slabs = Vec::new();
+        s.grid.layer_slabs(&mut slabs);
+        let n = s.particles.len();
+        assert_eq!(slabs.first().map(|r| r.0), Some(0), "{name}");
+        assert_eq!(slabs.last().map(|r| r.1), Some(n), "{name}");
+        assert!(slabs.windows(2).all(|w| w[0].1 == w[1].0 && w[0].0 <= w[0].1), "{name}: not a partition");
+        if periodic_last && slabs.len() > 1 {
+            assert_eq!(slabs.len() % 2, 0, "{name}: odd slab count on a periodic axis");
+        }
+        let slab_of = |i: usize| slabs.partition_point(|r| r.1 <= i);
+        let last = slabs.len() - 1;
+        let mut pairs = 0usize;
+        for i in 0..n {
+            s.grid.for_each_neighbor(&s.particles.x, i, |j, _, _| {
+                if j > i {
+                    pairs += 1;
+                    let (a, b) = (slab_of(i), slab_of(j));
+                    assert!(b == a || b == a + 1 || (periodic_last && a == 0 && b == last), "{name}: pair ({i}, {j}) in slabs {a} and {b}");
+                }
+            });
+        }
+        assert!(pairs > 1000 && slabs.len() >= 4, "{name}: {pairs} pairs, {} slabs", slabs.len());
+    }
+    check("dam-break-3d", &stepped::<3>("dam-break-3d", &[("dx", "0.03")], 5), false);
+    check("taylor-green-2d", &stepped::<2>("taylor-green-2d", &[("dx", "0.02")], 5), true);
+    check("fluid-box-3d", &stepped::<3>("benches/scenes/fluid-box-3d.toml", &[("dx", "0.015")], 2), true);
+}
