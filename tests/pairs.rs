@@ -82,7 +82,11 @@ fn pairs_equal_gather_on_the_3d_dam_break_with_walls() {
 
 #[test]
 fn pairs_equal_gather_on_the_2d_dam_break_unclamped_and_free_slip() {
-    let s = stepped::<2>("dam-break-2d", &[("dx", "0.02"), ("walls.clamp_negative_pressure", "false"), ("walls.slip", "free-slip")], 30);
+    let s = stepped::<2>(
+        "dam-break-2d",
+        &[("dx", "0.02"), ("walls.clamp_negative_pressure", "false"), ("walls.slip", "free-slip")],
+        30,
+    );
     agree("dam-break-2d", &s);
 }
 
@@ -147,7 +151,10 @@ fn slabs_hold_every_pair_within_two_consecutive_slabs() {
                 if j > i {
                     pairs += 1;
                     let (a, b) = (slab_of(i), slab_of(j));
-                    assert!(b == a || b == a + 1 || (periodic_last && a == 0 && b == last), "{name}: pair ({i}, {j}) in slabs {a} and {b}");
+                    assert!(
+                        b == a || b == a + 1 || (periodic_last && a == 0 && b == last),
+                        "{name}: pair ({i}, {j}) in slabs {a} and {b}"
+                    );
                 }
             });
         }
