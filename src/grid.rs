@@ -468,25 +468,9 @@ impl<const D: usize> Grid<D> {
         i: usize,
         cells: &mut NeighbourCells,
         keep: K,
-        mut f: F,
+        f: F,
     ) {
-        let xi = x[i];
-        let h2 = self.support2;
-        for s in self.segments(i, cells) {
-            if !keep(s.start, s.end) {
-                continue;
-            }
-            let xs = xi + self.shifts[s.shift as usize];
-            let start = s.start as usize;
-            // A slice of the segment: one bounds check per segment, none per candidate.
-            for (k, xj) in x[start..s.end as usize].iter().enumerate() {
-                let xij = xs - xj;
-                let r2 = xij.norm_squared();
-                if r2 < h2 {
-                    f(start + k, xij, r2);
-                }
-            }
-        }
+        self.scan_from(x, i, 0, cells, keep, f)
     }
 
     /// As [`Grid::for_each_neighbor_in`] for the neighbours j > i only: every pair once, from
@@ -498,11 +482,25 @@ impl<const D: usize> Grid<D> {
         i: usize,
         cells: &mut NeighbourCells,
         keep: K,
+        f: F,
+    ) {
+        self.scan_from(x, i, i as u32 + 1, cells, keep, f)
+    }
+
+    /// The neighbours j ≥ `first` of i, over the kept parts `[max(start, first), end)` of its
+    /// segments.
+    #[inline(always)]
+    fn scan_from<K: Fn(u32, u32) -> bool, F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        x: &[Vector<D>],
+        i: usize,
+        first: u32,
+        cells: &mut NeighbourCells,
+        keep: K,
         mut f: F,
     ) {
         let xi = x[i];
         let h2 = self.support2;
-        let first = i as u32 + 1;
         for s in self.segments(i, cells) {
             let start = s.start.max(first);
             if start >= s.end || !keep(start, s.end) {
@@ -510,6 +508,7 @@ impl<const D: usize> Grid<D> {
             }
             let xs = xi + self.shifts[s.shift as usize];
             let start = start as usize;
+            // A slice of the segment: one bounds check per segment, none per candidate.
             for (k, xj) in x[start..s.end as usize].iter().enumerate() {
                 let xij = xs - xj;
                 let r2 = xij.norm_squared();

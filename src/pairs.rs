@@ -26,17 +26,12 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     drho: &mut [f64],
     xsph: &mut [Vector<D>],
 ) {
-    let n = p.x.len();
     a.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
     drho.par_iter_mut().for_each(|v| *v = 0.0);
     xsph.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
     // Fluid particles before each sorted index: a wall or nozzle particle has terms to give
     // only to fluid, so its segments without fluid above it are skipped unread.
-    let mut fluid_before = Vec::with_capacity(n + 1);
-    fluid_before.push(0u32);
-    for &k in &p.kind {
-        fluid_before.push(fluid_before.last().copied().unwrap_or(0) + (k == FLUID) as u32);
-    }
+    let fluid_before = crate::physics::fluid_before(&p.kind);
     let mut slabs = Vec::new();
     grid.layer_slabs(&mut slabs);
     let out = Outputs { a: SharedMut::new(a), drho: SharedMut::new(drho), xsph: SharedMut::new(xsph) };
