@@ -93,6 +93,8 @@ pub struct Grid<const D: usize> {
     cell_start: Vec<u32>,
     /// Periodic shifts by code: digit a (base 3) of the code is 0, 1, 2 for −L, 0, +L on axis a.
     shifts: Vec<Vector<D>>,
+    /// [`Grid::interior_row_offsets`] of the current dimensions (filled by every rebuild).
+    row_offsets: Vec<(i64, u32)>,
 }
 
 impl<const D: usize> Default for Grid<D> {
@@ -117,6 +119,7 @@ impl<const D: usize> Grid<D> {
             cell_keys: Vec::new(),
             cell_start: Vec::new(),
             shifts: Vec::new(),
+            row_offsets: Vec::new(),
         }
     }
 
@@ -284,6 +287,9 @@ impl<const D: usize> Grid<D> {
                 v
             })
             .collect();
+        let mut rows = std::mem::take(&mut self.row_offsets);
+        self.interior_row_offsets(&mut rows);
+        self.row_offsets = rows;
         self.rebuild_id = NEXT_REBUILD.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Ok(())
     }
@@ -320,6 +326,51 @@ impl<const D: usize> Grid<D> {
         let c = self.decode(key);
         let reach = CELLS_PER_SUPPORT as isize;
         out.len = 0;
+        // Along axis 0 a row's cells have consecutive keys: one range, or two where it wraps a
+        // periodic edge (the wrapped part first, in cell order). The same for every row:
+        // cells a..=b counted from the row's cell 0, with axis-0 shift digit s0.
+        let n0 = self.dims[0] as isize;
+        let (lo, hi) = (c[0] as isize - reach, c[0] as isize + reach);
+        let (pieces, np) = if self.periodic[0] && lo < 0 {
+            ([(lo + n0, n0 - 1, 2u32), (0, hi, 1)], 2)
+        } else if self.periodic[0] && hi >= n0 {
+            ([(lo, n0 - 1, 1), (0, hi - n0, 0)], 2)
+        } else {
+            ([(lo.max(0), hi.min(n0 - 1), 1), (0, 0, 0)], 1)
+        };
+        let mut push_row = |k_row: u64, digit: u32| {
+            for &(a, b, s0) in &pieces[..np] {
+                let (start, end) = self.row_range(k_row + a as u64, (b - a + 1) as u64);
+                if end > start {
+                    out.seg[out.len] = Segment { start, end, shift: digit + s0 };
+                    out.len += 1;
+                }
+            }
+        };
+        let row0 = key - c[0] as u64;
+        if (1..D).all(|a| c[a] >= CELLS_PER_SUPPORT && c[a] + CELLS_PER_SUPPORT < self.dims[a]) {
+            // Away from the edges of axes 1..D no row wraps or leaves the grid: fixed offsets.
+            if np == 1 && !self.dense_begin.is_empty() {
+                // The common case, a dense grid away from every edge: two table reads a row.
+                let (a, b, s0) = pieces[0];
+                let first = row0 as i64 + a as i64;
+                let cells = (b - a + 1) as usize;
+                let begin = &self.dense_begin[..];
+                for &(off, digit) in &self.row_offsets {
+                    let k = (first + off) as usize;
+                    let (start, end) = (begin[k], begin[k + cells]);
+                    if end > start {
+                        out.seg[out.len] = Segment { start, end, shift: digit + s0 };
+                        out.len += 1;
+                    }
+                }
+                return;
+            }
+            for &(off, digit) in &self.row_offsets {
+                push_row(row0.wrapping_add(off as u64), digit);
+            }
+            return;
+        }
         for r in 0..ROW_CELLS.pow(D as u32 - 1) {
             // Offsets on axes 1..D for this row; skip rows outside open axes.
             let mut nc = c;
@@ -347,32 +398,28 @@ impl<const D: usize> Grid<D> {
                     nc[a] = v as usize;
                 }
             }
-            if !ok {
-                continue;
-            }
-            // Along axis 0 the row's cells have consecutive keys: one range, or two where it
-            // wraps a periodic edge (the wrapped part first, in cell order).
-            let n0 = self.dims[0] as isize;
-            let (lo, hi) = (c[0] as isize - reach, c[0] as isize + reach);
-            // Cells a..=b of the row, as one segment with axis-0 shift digit s0.
-            let (k_row, digit) = (self.key_of(&nc) - c[0] as u64, shift);
-            let mut range = |a: isize, b: isize, s0: u32| {
-                let (start, end) = self.row_range(k_row + a as u64, (b - a + 1) as u64);
-                if end > start {
-                    out.seg[out.len] = Segment { start, end, shift: digit + s0 };
-                    out.len += 1;
-                }
-            };
-            if self.periodic[0] && lo < 0 {
-                range(lo + n0, n0 - 1, 2);
-                range(0, hi, 1);
-            } else if self.periodic[0] && hi >= n0 {
-                range(lo, n0 - 1, 1);
-                range(0, hi - n0, 0);
-            } else {
-                range(lo.max(0), hi.min(n0 - 1), 1);
+            if ok {
+                nc[0] = 0;
+                push_row(self.key_of(&nc), shift);
             }
         }
+    }
+
+    /// Key offset and shift code (axes 1..D) of each row of a neighbourhood whose rows neither
+    /// wrap nor leave the grid, in the row order of [`Grid::segments_of_cell`].
+    fn interior_row_offsets(&self, out: &mut Vec<(i64, u32)>) {
+        let reach = CELLS_PER_SUPPORT as i64;
+        let digit: u32 = (1..D).map(|a| 3u32.pow(a as u32)).sum();
+        out.clear();
+        out.extend((0..ROW_CELLS.pow(D as u32 - 1)).map(|r| {
+            let (mut code, mut off, mut stride) = (r, 0i64, 1i64);
+            for a in 1..D {
+                stride *= self.dims[a - 1] as i64;
+                off += ((code % ROW_CELLS) as i64 - reach) * stride;
+                code /= ROW_CELLS;
+            }
+            (off, digit)
+        }));
     }
 
     /// Splits the sorted particles into slabs of whole cell layers along the last axis (the
