@@ -13,6 +13,11 @@ pub trait Kernel: Copy + Send + Sync + 'static {
     fn w(&self, r: f64) -> f64;
     /// (1/r) dW/dr, finite at r = 0; the gradient is ∇_i W_ij = x_ij · dw_over_r(r_ij).
     fn dw_over_r(&self, r: f64) -> f64;
+    /// `(w(r), dw_over_r(r))`, bit for bit, sharing q and the branch where a kernel can.
+    #[inline(always)]
+    fn w_and_dw_over_r(&self, r: f64) -> (f64, f64) {
+        (self.w(r), self.dw_over_r(r))
+    }
     /// Support radius (2h).
     fn support(&self) -> f64;
 }
@@ -58,6 +63,18 @@ impl Kernel for CubicSpline {
             -self.sigma_grad * 0.75 * t * t / q
         } else {
             0.0
+        }
+    }
+    #[inline(always)]
+    fn w_and_dw_over_r(&self, r: f64) -> (f64, f64) {
+        let q = r * self.inv_h;
+        if q <= 1.0 {
+            (self.sigma * (1.0 - 1.5 * q * q + 0.75 * q * q * q), self.sigma_grad * (-3.0 + 2.25 * q))
+        } else if q < 2.0 {
+            let t = 2.0 - q;
+            (self.sigma * 0.25 * t * t * t, -self.sigma_grad * 0.75 * t * t / q)
+        } else {
+            (0.0, 0.0)
         }
     }
     fn support(&self) -> f64 {

@@ -29,9 +29,10 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     a.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
     drho.par_iter_mut().for_each(|v| *v = 0.0);
     xsph.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
-    // Fluid particles before each sorted index: a wall or nozzle particle has terms to give
-    // only to fluid, so its segments without fluid above it are skipped unread.
-    let fluid_before = crate::physics::fluid_before(&p.kind);
+    // A wall or nozzle particle has terms to give only to fluid, so its segments without fluid
+    // above it are skipped unread.
+    let fluid_before = &p.fluid_before[..];
+    assert_eq!(fluid_before.len(), p.x.len() + 1, "Particles::fluid_before is stale: evaluate first");
     let mut slabs = Vec::new();
     grid.layer_slabs(&mut slabs);
     let out = Outputs { a: SharedMut::new(a), drho: SharedMut::new(drho), xsph: SharedMut::new(xsph) };
@@ -42,7 +43,7 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
                 // SAFETY: this slab and the next hold both particles of every pair visited
                 // from it (`layer_slabs`), and slabs running at once are two apart, so no
                 // index is written by two of them; nothing reads the outputs meanwhile.
-                unsafe { particle_pairs::<K, T, D>(c, kernel, grid, p, i, &fluid_before, &mut cells, &out) };
+                unsafe { particle_pairs::<K, T, D>(c, kernel, grid, p, i, fluid_before, &mut cells, &out) };
             }
         });
     }
@@ -96,12 +97,11 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize>(
             return;
         }
         let r = r2.sqrt();
-        let fw = kernel.dw_over_r(r);
+        let (w, fw) = if T::STRESS || T::XSPH { kernel.w_and_dw_over_r(r) } else { (0.0, kernel.dw_over_r(r)) };
         let gw = xij * fw;
         let (m_j, rho_j) = (m[j], rho_e[j]);
         let vij = vi - v_e[j];
         let vg = vij.dot(&gw);
-        let w = if T::STRESS || T::XSPH { kernel.w(r) } else { 0.0 };
         let stress = if T::STRESS { c.stress_factor(w) * (r_i + p.stress[j]) } else { 0.0 };
         let mut av = 0.0;
         if T::ARTIFICIAL_VISCOSITY {
@@ -126,6 +126,8 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize>(
             b
         };
         let pj_term = prho2[j];
+        // XSPH's W / ρ̄ of the pair, one division for both particles.
+        let xsph_w = if T::XSPH && fluid_i && fluid_j { w / (0.5 * (rho_i + rho_j)) } else { 0.0 };
         if fluid_i {
             drho_i += m_j * vg;
             if T::DIFFUSION && fluid_j {
@@ -138,7 +140,7 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize>(
                 ai += (vi - p.v_visc[j]) * (m_j * eta_sum / (rho_i * rho_j) * morris);
             }
             if T::XSPH && fluid_j {
-                xs_i -= vij * (m_j * w / (0.5 * (rho_i + rho_j)));
+                xs_i -= vij * (m_j * xsph_w);
             }
         }
         if fluid_j {
@@ -159,7 +161,7 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize>(
                 out.drho.write(j, out.drho.read(j) + dj);
                 out.a.write(j, out.a.read(j) + aj);
                 if T::XSPH && fluid_i {
-                    out.xsph.write(j, out.xsph.read(j) + vij * (m_i * w / (0.5 * (rho_j + rho_i))));
+                    out.xsph.write(j, out.xsph.read(j) + vij * (m_i * xsph_w));
                 }
             }
         }

@@ -40,6 +40,10 @@ pub struct Particles<const D: usize> {
     /// P/ρ² at the last evaluation (the pressure term of each pair, computed once per
     /// particle instead of once per pair); rewritten, and resized, by every evaluation.
     pub p_over_rho2: Vec<f64>,
+    /// Fluid particles before each index (n + 1 entries), rewritten by every evaluation:
+    /// [a, b) holds fluid iff `fluid_before[b] > fluid_before[a]`, so the wall and pair passes
+    /// skip neighbour ranges without fluid unread.
+    pub fluid_before: Vec<u32>,
     pub m: Vec<f64>,
     /// Dynamic viscosity of each particle at the last evaluation.
     pub eta: Vec<f64>,

@@ -143,15 +143,16 @@ pub fn pressure_over_density2<const D: usize>(p: &mut Particles<D>) {
     p.p_over_rho2 = out;
 }
 
-/// Fluid particles before each sorted index (n + 1 entries): [a, b) holds fluid iff
-/// `f[b] > f[a]`, so passes can skip neighbour ranges without fluid unread.
-pub(crate) fn fluid_before(kind: &[u8]) -> Vec<u32> {
-    let mut f = Vec::with_capacity(kind.len() + 1);
+/// Fills [`Particles::fluid_before`] for the current (sorted) order, in its own buffer.
+pub(crate) fn count_fluid_before<const D: usize>(p: &mut Particles<D>) {
+    let f = &mut p.fluid_before;
+    f.clear();
     f.push(0u32);
-    for &k in kind {
-        f.push(f.last().copied().unwrap_or(0) + (k == FLUID) as u32);
-    }
-    f
+    let mut count = 0u32;
+    f.extend(p.kind.iter().map(|&k| {
+        count += (k == FLUID) as u32;
+        count
+    }));
 }
 
 /// Adami et al. (2012) wall state: p_w = (Σ_f p_f W + (g − a_w)·Σ_f ρ_f x_wf W) / Σ_f W,
@@ -160,9 +161,9 @@ pub fn wall_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid: &Gri
     let g = Vector::<D>::from_iterator(model.gravity.iter().copied());
     let eos = model.eos;
     let clamp = model.clamp_wall_pressure;
-    // Fluid particles before each sorted index: a segment holds fluid iff its count is > 0,
-    // so walls far from the fluid (most of a tank's) cost a few lookups, not a neighbour loop.
-    let fluid_before = fluid_before(&p.kind);
+    // A segment holds fluid iff its fluid count is > 0, so walls far from the fluid (most of a
+    // tank's) cost a few lookups, not a neighbour loop.
+    let fluid_before = &p.fluid_before;
     let has_fluid = |a: u32, b: u32| fluid_before[b as usize] > fluid_before[a as usize];
     // Walls write their own entries of p, ρ_eval, ρ and v_visc in place (no per-step state
     // buffer); they read only fluid entries, so no entry is both read and written.

@@ -97,6 +97,7 @@ macro_rules! terms_rec {
 
 fn evaluate_with<K: Kernel, T: physics::TermSet, const D: usize>(model: &Model, grid: &Grid<D>, p: &mut Particles<D>) {
     let kernel = K::new(model.h, D);
+    physics::count_fluid_before(p);
     physics::equation_of_state(model, p);
     if p.kind.contains(&WALL) {
         physics::wall_pass(model, kernel, grid, p);

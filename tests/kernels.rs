@@ -249,3 +249,26 @@ fn kernel_kind_dispatch_matches_the_types() {
     assert_eq!(KernelKind::Cubic.name(), CubicSpline::NAME);
     assert_eq!(KernelKind::Wendland2.name(), WendlandC2::NAME);
 }
+
+/// The fused value-and-gradient call the pair pass uses is the two separate calls, bit for bit,
+/// on both sides of each branch point (q = 1, q = 2) and at the origin.
+#[test]
+fn fused_value_and_gradient_equal_the_separate_calls() {
+    fn check<K: Kernel>(k: K, h: f64) {
+        let mut rs: Vec<f64> = (0..=2600).map(|i| i as f64 * 1e-3 * h).collect();
+        for q in [1.0f64, 2.0] {
+            let r = q * h;
+            rs.extend([r, f64::from_bits(r.to_bits() - 1), f64::from_bits(r.to_bits() + 1)]);
+        }
+        for r in rs {
+            let (w, fw) = k.w_and_dw_over_r(r);
+            assert_eq!(w.to_bits(), k.w(r).to_bits(), "{} w at r = {r:e}", K::NAME);
+            assert_eq!(fw.to_bits(), k.dw_over_r(r).to_bits(), "{} dw_over_r at r = {r:e}", K::NAME);
+        }
+    }
+    for dim in [2, 3] {
+        check(CubicSpline::new(0.013, dim), 0.013);
+        check(WendlandC2::new(0.013, dim), 0.013);
+    }
+    check(CubicSpline::new(0.7, 1), 0.7);
+}
