@@ -3,8 +3,13 @@
 //!
 //! ```text
 //! cargo run --release --example perf_step -- [--scene dam-break-3d] [--particles 100000 | --dx DX]
-//!     [--steps 20] [--warmup 2] [--threads N] [--set KEY=VALUE]...
+//!     [--steps 20] [--warmup 2] [--threads N] [--set KEY=VALUE]... [--alternate 1,2]
 //! ```
+//!
+//! `--alternate A,B` measures the speed-up from A to B threads on a machine whose speed drifts
+//! (this project's varies by ±30 % over seconds): steps alternate between a pool of A threads
+//! and one of B, each timed alone, and each adjacent pair gives one ratio t_A / t_B. It prints
+//! the median and quartiles of the ratios instead of the usual line.
 //!
 //! Memory: `VmHWM` (peak resident set) from /proc/self/status before the build, after the
 //! build, and over the steps alone (the peak is reset through /proc/self/clear_refs after the
@@ -76,6 +81,48 @@ fn write_dump(sim: &sphjet::Simulation<3>, path: &str) {
     std::fs::write(path, s).expect("write dump");
 }
 
+/// Steps alternating between pools of `ta` and `tb` threads; prints the ratios t_ta / t_tb:
+/// median and quartiles (one ratio per adjacent pair of steps) as one JSON line.
+fn alternate_threads(sim: &mut sphjet::Simulation<3>, ta: usize, tb: usize, pairs: usize, scene: &str, dx: f64) {
+    let pool = |t| rayon::ThreadPoolBuilder::new().num_threads(t).build().expect("thread pool");
+    let (pa, pb) = (pool(ta), pool(tb));
+    let mut timed = |p: &rayon::ThreadPool| {
+        let t = Instant::now();
+        p.install(|| sim.step()).expect("step");
+        t.elapsed().as_secs_f64()
+    };
+    // One untimed step in each pool first (thread start-up, first-touch of per-pool state).
+    timed(&pa);
+    timed(&pb);
+    let (mut ra, mut sa, mut sb) = (Vec::new(), 0.0, 0.0);
+    for k in 0..pairs {
+        // Alternate which pool goes first, so a drift within a pair does not favour one.
+        let (a, b) = if k % 2 == 0 {
+            let a = timed(&pa);
+            (a, timed(&pb))
+        } else {
+            let b = timed(&pb);
+            (timed(&pa), b)
+        };
+        ra.push(a / b);
+        (sa, sb) = (sa + a, sb + b);
+    }
+    ra.sort_by(f64::total_cmp);
+    let q = |f: f64| ra[((ra.len() - 1) as f64 * f).round() as usize];
+    let n = sim.n_particles();
+    println!(
+        "{{\"scene\": \"{scene}\", \"dx\": {dx:e}, \"n\": {n}, \"threads\": [{ta}, {tb}], \"pairs\": {pairs}, \
+         \"speedup_median\": {:.3}, \"speedup_q1\": {:.3}, \"speedup_q3\": {:.3}, \"efficiency_median\": {:.3}, \
+         \"ns_per_particle_step\": [{:.1}, {:.1}]}}",
+        q(0.5),
+        q(0.25),
+        q(0.75),
+        q(0.5) * ta as f64 / tb as f64,
+        1e9 * sa / (n * pairs) as f64,
+        1e9 * sb / (n * pairs) as f64,
+    );
+}
+
 fn main() {
     let mut scene = "dam-break-3d".to_string();
     let mut target: Option<usize> = None;
@@ -84,6 +131,7 @@ fn main() {
     let mut threads: Option<usize> = None;
     let mut overrides: Vec<(String, String)> = Vec::new();
     let mut dump: Option<String> = None;
+    let mut alternate: Option<(usize, usize)> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
@@ -95,6 +143,11 @@ fn main() {
             "--warmup" => warmup = val().parse().expect("--warmup N"),
             "--threads" => threads = Some(val().parse().expect("--threads N")),
             "--dump" => dump = Some(val()),
+            "--alternate" => {
+                let v = val();
+                let (a, b) = v.split_once(',').expect("--alternate A,B");
+                alternate = Some((a.parse().expect("--alternate A,B"), b.parse().expect("--alternate A,B")));
+            }
             "--set" => {
                 let kv = val();
                 let (k, v) = kv.split_once('=').expect("--set KEY=VALUE");
@@ -120,6 +173,10 @@ fn main() {
     let n_fluid = sim.particles.count(sphjet::particles::FLUID);
     for _ in 0..warmup {
         sim.step().expect("step");
+    }
+    if let Some((ta, tb)) = alternate {
+        alternate_threads(&mut sim, ta, tb, steps, &scene, dx);
+        return;
     }
     let trimmed = trim_heap();
     let reset = reset_peak();

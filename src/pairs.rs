@@ -43,7 +43,15 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
                 // SAFETY: this slab and the next hold both particles of every pair visited
                 // from it (`layer_slabs`), and slabs running at once are two apart, so no
                 // index is written by two of them; nothing reads the outputs meanwhile.
-                unsafe { particle_pairs::<K, T, D>(c, kernel, grid, p, i, fluid_before, &mut cells, &out) };
+                // The loop is compiled apart for fluid and for other i, so that the common fluid
+                // case carries no test of i's kind per pair.
+                unsafe {
+                    if p.kind[i] == FLUID {
+                        particle_pairs::<K, T, D, true>(c, kernel, grid, p, i, fluid_before, &mut cells, &out)
+                    } else {
+                        particle_pairs::<K, T, D, false>(c, kernel, grid, p, i, fluid_before, &mut cells, &out)
+                    }
+                }
             }
         });
     }
@@ -64,12 +72,13 @@ struct Outputs<const D: usize> {
 }
 
 /// The pairs (i, j > i): i's terms summed here and added once, j's added as they come.
+/// `FLUID_I` is whether i is fluid.
 ///
 /// # Safety
 /// No other thread writes or reads the outputs of i or of any neighbour j > i meanwhile.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize>(
+unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: bool>(
     c: &PairConstants<D>,
     kernel: K,
     grid: &Grid<D>,
@@ -81,7 +90,7 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize>(
 ) {
     let n = p.x.len();
     let (m, rho_e, v_e, kind, prho2) = (&p.m[..n], &p.rho_eval[..n], &p.v_eval[..n], &p.kind[..n], &p.p_over_rho2[..n]);
-    let fluid_i = kind[i] == FLUID;
+    let fluid_i = FLUID_I;
     let (vi, rho_i, m_i) = (v_e[i], rho_e[i], m[i]);
     // Walls and nozzle particles push with their clamped pressure, as in the gather pass.
     let clamp = |t: f64| if c.clamp_wall_pressure { t.max(0.0) } else { t };
