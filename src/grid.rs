@@ -46,6 +46,11 @@ const ROW_CELLS: usize = 2 * CELLS_PER_SUPPORT + 1;
 /// two pieces (a row wraps at one periodic edge at most, as a periodic axis has ≥ ROW_CELLS cells).
 pub const MAX_SEGMENTS: usize = 2 * ROW_CELLS * ROW_CELLS;
 
+/// A grid with up to this many cells per particle (or 4096 cells) is dense: a table of 4 B per
+/// cell gives each row of neighbour cells in two reads. Sparser grids (the jets' spray in its
+/// large bounding box: about 60 cells a particle) search their occupied cells instead.
+const DENSE_CELLS_PER_PARTICLE: u128 = 4;
+
 /// The pair pass's slab count is a multiple of this where the layers allow: an even number of
 /// slabs of each parity, shared evenly by 2 (or 4) threads.
 pub const SLAB_MULTIPLE: usize = 4;
@@ -62,11 +67,20 @@ pub struct NeighbourCells {
     key: u64,
     len: usize,
     seg: [Segment; MAX_SEGMENTS],
+    /// Sparse grids: where each row piece's search ended for the last cell (row r, piece p
+    /// at 2r + p), the start of the next cell's search.
+    hint: [u32; MAX_SEGMENTS],
 }
 
 impl Default for NeighbourCells {
     fn default() -> Self {
-        Self { rebuild: 0, key: 0, len: 0, seg: [Segment { start: 0, end: 0, shift: 0 }; MAX_SEGMENTS] }
+        Self {
+            rebuild: 0,
+            key: 0,
+            len: 0,
+            seg: [Segment { start: 0, end: 0, shift: 0 }; MAX_SEGMENTS],
+            hint: [0; MAX_SEGMENTS],
+        }
     }
 }
 
@@ -241,7 +255,7 @@ impl<const D: usize> Grid<D> {
         self.keys = keys;
         self.perm.clear();
         self.perm.extend(0..n as u32);
-        let dense = total <= (4 * n as u128).max(4096);
+        let dense = total <= (DENSE_CELLS_PER_PARTICLE * n as u128).max(4096);
         self.dense_begin.clear();
         self.cell_keys.clear();
         self.cell_start.clear();
@@ -306,19 +320,46 @@ impl<const D: usize> Grid<D> {
     /// Sorted-index range of the `cells` consecutive cell keys from `key` (one row piece).
     #[inline]
     fn row_range(&self, key: u64, cells: u64) -> (u32, u32) {
+        self.row_range_from(key, cells, &mut 0)
+    }
+
+    /// [`Grid::row_range`], where on sparse grids `hint` is where the search for `key` starts
+    /// (any value is correct; close below the answer is fast) and receives the answer.
+    #[inline]
+    fn row_range_from(&self, key: u64, cells: u64, hint: &mut u32) -> (u32, u32) {
         if !self.dense_begin.is_empty() {
             let last = self.dense_begin.len() - 1;
             let at = |k: u64| self.dense_begin[(k as usize).min(last)];
             (at(key), at(key + cells))
         } else {
-            // One binary search, then at most `cells` steps over the row's occupied cells.
-            let a = self.cell_keys.partition_point(|&k| k < key);
+            // The first occupied cell ≥ key, then at most `cells` steps over the row.
+            let a = self.sparse_lower_bound(key, *hint as usize);
+            *hint = a as u32;
             let mut b = a;
             while b < self.cell_keys.len() && self.cell_keys[b] < key + cells {
                 b += 1;
             }
             (self.cell_start[a], self.cell_start[b])
         }
+    }
+
+    /// First index of `cell_keys` whose key is ≥ `key`. When every key before `hint` is below
+    /// `key`, the search gallops forward from `hint` (a neighbouring cell's answer for the same
+    /// row is a few cells back); otherwise it is one binary search over all occupied cells.
+    #[inline]
+    fn sparse_lower_bound(&self, key: u64, hint: usize) -> usize {
+        let k = &self.cell_keys;
+        if hint > k.len() || (hint > 0 && k[hint - 1] >= key) {
+            return k.partition_point(|&c| c < key);
+        }
+        // Invariant: every key before `lo` is < key.
+        let (mut lo, mut step) = (hint, 1);
+        while lo + step <= k.len() && k[lo + step - 1] < key {
+            lo += step;
+            step *= 2;
+        }
+        let hi = (lo + step).min(k.len());
+        lo + k[lo..hi].partition_point(|&c| c < key)
     }
 
     /// The neighbour segments of the cell with this key, into `out`.
@@ -338,9 +379,11 @@ impl<const D: usize> Grid<D> {
         } else {
             ([(lo.max(0), hi.min(n0 - 1), 1), (0, 0, 0)], 1)
         };
-        let mut push_row = |k_row: u64, digit: u32| {
-            for &(a, b, s0) in &pieces[..np] {
-                let (start, end) = self.row_range(k_row + a as u64, (b - a + 1) as u64);
+        // Sparse grids: each row piece's search starts where the previous cell's ended.
+        let mut push_row = |r: usize, k_row: u64, digit: u32| {
+            for (piece, &(a, b, s0)) in pieces[..np].iter().enumerate() {
+                let hint = &mut out.hint[2 * r + piece];
+                let (start, end) = self.row_range_from(k_row + a as u64, (b - a + 1) as u64, hint);
                 if end > start {
                     out.seg[out.len] = Segment { start, end, shift: digit + s0 };
                     out.len += 1;
@@ -366,8 +409,8 @@ impl<const D: usize> Grid<D> {
                 }
                 return;
             }
-            for &(off, digit) in &self.row_offsets {
-                push_row(row0.wrapping_add(off as u64), digit);
+            for (r, &(off, digit)) in self.row_offsets.iter().enumerate() {
+                push_row(r, row0.wrapping_add(off as u64), digit);
             }
             return;
         }
@@ -400,7 +443,7 @@ impl<const D: usize> Grid<D> {
             }
             if ok {
                 nc[0] = 0;
-                push_row(self.key_of(&nc), shift);
+                push_row(r, self.key_of(&nc), shift);
             }
         }
     }
