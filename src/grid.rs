@@ -109,6 +109,10 @@ pub struct Grid<const D: usize> {
     shifts: Vec<Vector<D>>,
     /// [`Grid::interior_row_offsets`] of the current dimensions (filled by every rebuild).
     row_offsets: Vec<(i64, u32)>,
+    /// Counting sort's running slots (kept so that a rebuild allocates nothing).
+    sort_scratch: Vec<u32>,
+    /// [`Grid::layer_slabs`] of the current grid (filled by every rebuild).
+    slabs: Vec<(usize, usize)>,
 }
 
 impl<const D: usize> Default for Grid<D> {
@@ -134,6 +138,8 @@ impl<const D: usize> Grid<D> {
             cell_start: Vec::new(),
             shifts: Vec::new(),
             row_offsets: Vec::new(),
+            sort_scratch: Vec::new(),
+            slabs: Vec::new(),
         }
     }
 
@@ -270,16 +276,20 @@ impl<const D: usize> Grid<D> {
             for c in 0..ncell {
                 begin[c + 1] += begin[c];
             }
-            let mut next = begin.clone();
+            let mut next = std::mem::take(&mut self.sort_scratch);
+            next.clear();
+            next.extend_from_slice(&begin);
             for (i, &k) in self.keys.iter().enumerate() {
                 let slot = &mut next[k as usize];
                 self.perm[*slot as usize] = i as u32;
                 *slot += 1;
             }
+            self.sort_scratch = next;
             self.dense_begin = begin;
         } else {
+            // Ties broken by index: the order a stable sort gives, without its n-sized buffer.
             let keys = &self.keys;
-            self.perm.par_sort_by_key(|&i| keys[i as usize]);
+            self.perm.par_sort_unstable_by_key(|&i| (keys[i as usize], i));
             for i in 0..n {
                 let k = self.keys[self.perm[i] as usize];
                 if self.cell_keys.last() != Some(&k) {
@@ -289,21 +299,24 @@ impl<const D: usize> Grid<D> {
             }
             self.cell_start.push(n as u32);
         }
-        self.shifts = (0..3usize.pow(D as u32))
-            .map(|code| {
-                let mut v = Vector::<D>::zeros();
-                let mut c = code;
-                for a in 0..D {
-                    v[a] = (c % 3) as f64 - 1.0;
-                    c /= 3;
-                    v[a] *= self.period[a];
-                }
-                v
-            })
-            .collect();
+        let period = self.period;
+        self.shifts.clear();
+        self.shifts.extend((0..3usize.pow(D as u32)).map(|code| {
+            let mut v = Vector::<D>::zeros();
+            let mut c = code;
+            for a in 0..D {
+                v[a] = (c % 3) as f64 - 1.0;
+                c /= 3;
+                v[a] *= period[a];
+            }
+            v
+        }));
         let mut rows = std::mem::take(&mut self.row_offsets);
         self.interior_row_offsets(&mut rows);
         self.row_offsets = rows;
+        let mut slabs = std::mem::take(&mut self.slabs);
+        self.layer_slabs(&mut slabs);
+        self.slabs = slabs;
         self.rebuild_id = NEXT_REBUILD.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Ok(())
     }
@@ -515,6 +528,11 @@ impl<const D: usize> Grid<D> {
             out.push((start, end));
             (z0, start) = (z1, end);
         }
+    }
+
+    /// The slabs of [`Grid::layer_slabs`] for the current rebuild.
+    pub fn slabs(&self) -> &[(usize, usize)] {
+        &self.slabs
     }
 
     /// Neighbour segments of sorted particle `i`, from `cells` when it already holds i's cell.

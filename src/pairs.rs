@@ -33,8 +33,7 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     // above it are skipped unread.
     let fluid_before = &p.fluid_before[..];
     assert_eq!(fluid_before.len(), p.x.len() + 1, "Particles::fluid_before is stale: evaluate first");
-    let mut slabs = Vec::new();
-    grid.layer_slabs(&mut slabs);
+    let slabs = grid.slabs();
     let out = Outputs { a: SharedMut::new(a), drho: SharedMut::new(drho), xsph: SharedMut::new(xsph) };
     for parity in 0..2 {
         slabs.par_iter().skip(parity).step_by(2).for_each(|&(lo, hi)| {
