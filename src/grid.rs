@@ -72,6 +72,17 @@ pub struct NeighbourCells {
     hint: [u32; MAX_SEGMENTS],
 }
 
+impl NeighbourCells {
+    /// Appends the segment [start, end) with this shift code, if it holds any particle.
+    #[inline(always)]
+    fn push(&mut self, start: u32, end: u32, shift: u32) {
+        if end > start {
+            self.seg[self.len] = Segment { start, end, shift };
+            self.len += 1;
+        }
+    }
+}
+
 impl Default for NeighbourCells {
     fn default() -> Self {
         Self {
@@ -108,7 +119,7 @@ pub struct Grid<const D: usize> {
     /// Periodic shifts by code: digit a (base 3) of the code is 0, 1, 2 for −L, 0, +L on axis a.
     shifts: Vec<Vector<D>>,
     /// [`Grid::interior_row_offsets`] of the current dimensions (filled by every rebuild).
-    row_offsets: Vec<(i64, u32)>,
+    row_offsets: Vec<i64>,
     /// Counting sort's running slots (kept so that a rebuild allocates nothing).
     sort_scratch: Vec<u32>,
     /// [`Grid::layer_slabs`] of the current grid (filled by every rebuild).
@@ -375,6 +386,17 @@ impl<const D: usize> Grid<D> {
         lo + k[lo..hi].partition_point(|&c| c < key)
     }
 
+    /// Shift code of a row not shifted on axes 1..D (digit 1 on each); axis 0's digit is added
+    /// per row piece.
+    const UNSHIFTED_ROWS_CODE: u32 = {
+        let (mut code, mut a) = (0u32, 1);
+        while a < D {
+            code += 3u32.pow(a as u32);
+            a += 1;
+        }
+        code
+    };
+
     /// The neighbour segments of the cell with this key, into `out`.
     fn segments_of_cell(&self, key: u64, out: &mut NeighbourCells) {
         let c = self.decode(key);
@@ -397,10 +419,7 @@ impl<const D: usize> Grid<D> {
             for (piece, &(a, b, s0)) in pieces[..np].iter().enumerate() {
                 let hint = &mut out.hint[2 * r + piece];
                 let (start, end) = self.row_range_from(k_row + a as u64, (b - a + 1) as u64, hint);
-                if end > start {
-                    out.seg[out.len] = Segment { start, end, shift: digit + s0 };
-                    out.len += 1;
-                }
+                out.push(start, end, digit + s0);
             }
         };
         let row0 = key - c[0] as u64;
@@ -412,26 +431,22 @@ impl<const D: usize> Grid<D> {
                 let first = row0 as i64 + a as i64;
                 let cells = (b - a + 1) as usize;
                 let begin = &self.dense_begin[..];
-                for &(off, digit) in &self.row_offsets {
+                for &off in &self.row_offsets {
                     let k = (first + off) as usize;
-                    let (start, end) = (begin[k], begin[k + cells]);
-                    if end > start {
-                        out.seg[out.len] = Segment { start, end, shift: digit + s0 };
-                        out.len += 1;
-                    }
+                    out.push(begin[k], begin[k + cells], Self::UNSHIFTED_ROWS_CODE + s0);
                 }
                 return;
             }
-            for (r, &(off, digit)) in self.row_offsets.iter().enumerate() {
-                push_row(r, row0.wrapping_add(off as u64), digit);
+            for (r, &off) in self.row_offsets.iter().enumerate() {
+                push_row(r, row0.wrapping_add(off as u64), Self::UNSHIFTED_ROWS_CODE);
             }
             return;
         }
         for r in 0..ROW_CELLS.pow(D as u32 - 1) {
             // Offsets on axes 1..D for this row; skip rows outside open axes.
             let mut nc = c;
-            // Shift code of axes 1..D (digit 1 = no shift on every axis), axis 0 added below.
-            let mut shift: u32 = (1..D).map(|a| 3u32.pow(a as u32)).sum();
+            // Shift code of axes 1..D, from no shift on any; axis 0 added below.
+            let mut shift = Self::UNSHIFTED_ROWS_CODE;
             let mut code = r;
             let mut ok = true;
             for a in 1..D {
@@ -461,11 +476,10 @@ impl<const D: usize> Grid<D> {
         }
     }
 
-    /// Key offset and shift code (axes 1..D) of each row of a neighbourhood whose rows neither
-    /// wrap nor leave the grid, in the row order of [`Grid::segments_of_cell`].
-    fn interior_row_offsets(&self, out: &mut Vec<(i64, u32)>) {
+    /// Key offset of each row of a neighbourhood whose rows neither wrap nor leave the grid,
+    /// in the row order of [`Grid::segments_of_cell`] (their shift code is `UNSHIFTED_ROWS_CODE`).
+    fn interior_row_offsets(&self, out: &mut Vec<i64>) {
         let reach = CELLS_PER_SUPPORT as i64;
-        let digit: u32 = (1..D).map(|a| 3u32.pow(a as u32)).sum();
         out.clear();
         out.extend((0..ROW_CELLS.pow(D as u32 - 1)).map(|r| {
             let (mut code, mut off, mut stride) = (r, 0i64, 1i64);
@@ -474,7 +488,7 @@ impl<const D: usize> Grid<D> {
                 off += ((code % ROW_CELLS) as i64 - reach) * stride;
                 code /= ROW_CELLS;
             }
-            (off, digit)
+            off
         }));
     }
 
