@@ -4,7 +4,18 @@
 //! ```text
 //! cargo run --release --example perf_step -- [--scene dam-break-3d] [--particles 100000 | --dx DX]
 //!     [--steps 20] [--warmup 2] [--threads N] [--set KEY=VALUE]... [--alternate 1,2]
+//!     [--against-dx DX2] [--resume CHECKPOINT]
 //! ```
+//!
+//! `--resume CHECKPOINT` times a state saved by `sphjet run` (a `checkpoint.sphjet` file or the
+//! run's folder) instead of a fresh build: the way to time a scene that grows, such as the jets,
+//! at a later time. Particle-steps are counted step by step, so growth during the run is counted.
+//!
+//! `--against-dx DX2` compares the cost per particle-step at two sizes of one scene on a machine
+//! whose speed drifts: a second simulation is built at DX2, and blocks of two steps alternate
+//! between the two, the second step of each block timed (the first brings the other's data back
+//! into cache). Each adjacent pair of blocks gives one ratio of ns per particle-step, A over B;
+//! it prints their median and quartiles.
 //!
 //! `--alternate A,B` measures the speed-up from A to B threads on a machine whose speed drifts
 //! (this project's varies by ±30 % over seconds): steps alternate between a pool of A threads
@@ -35,6 +46,33 @@ fn cpu_seconds() -> f64 {
     let f: Vec<&str> = rest.split_whitespace().collect();
     let ticks = |k: usize| f.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
     (ticks(11) + ticks(12)) / 100.0
+}
+
+/// The machine's CPU ticks so far, (steal, total), from the first line of /proc/stat: time a
+/// hypervisor gave this machine's virtual CPUs to others counts as steal.
+fn cpu_ticks() -> (u64, u64) {
+    let s = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    let v: Vec<u64> =
+        s.lines().next().unwrap_or("").split_whitespace().skip(1).filter_map(|t| t.parse().ok()).collect();
+    (v.get(7).copied().unwrap_or(0), v.iter().take(8).sum())
+}
+
+/// Fraction of the machine's CPU time stolen by the hypervisor since `since` (`cpu_ticks`).
+fn steal_since(since: (u64, u64)) -> f64 {
+    let now = cpu_ticks();
+    let total = now.1.saturating_sub(since.1);
+    if total == 0 {
+        0.0
+    } else {
+        now.0.saturating_sub(since.0) as f64 / total as f64
+    }
+}
+
+/// Median, first and third quartile of `v` (sorted here).
+fn quartiles(v: &mut [f64]) -> (f64, f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+    (q(0.5), q(0.25), q(0.75))
 }
 
 /// Hand memory the build freed (the builder's many small allocations) back to the OS, so that
@@ -95,6 +133,7 @@ fn alternate_threads(sim: &mut sphjet::Simulation<3>, ta: usize, tb: usize, pair
     timed(&pa);
     timed(&pb);
     let (mut ra, mut sa, mut sb) = (Vec::new(), 0.0, 0.0);
+    let ticks = cpu_ticks();
     for k in 0..pairs {
         // Alternate which pool goes first, so a drift within a pair does not favour one.
         let (a, b) = if k % 2 == 0 {
@@ -107,19 +146,62 @@ fn alternate_threads(sim: &mut sphjet::Simulation<3>, ta: usize, tb: usize, pair
         ra.push(a / b);
         (sa, sb) = (sa + a, sb + b);
     }
-    ra.sort_by(f64::total_cmp);
-    let q = |f: f64| ra[((ra.len() - 1) as f64 * f).round() as usize];
+    let steal = steal_since(ticks);
+    let (med, q1, q3) = quartiles(&mut ra);
     let n = sim.n_particles();
     println!(
         "{{\"scene\": \"{scene}\", \"dx\": {dx:e}, \"n\": {n}, \"threads\": [{ta}, {tb}], \"pairs\": {pairs}, \
-         \"speedup_median\": {:.3}, \"speedup_q1\": {:.3}, \"speedup_q3\": {:.3}, \"efficiency_median\": {:.3}, \
-         \"ns_per_particle_step\": [{:.1}, {:.1}]}}",
-        q(0.5),
-        q(0.25),
-        q(0.75),
-        q(0.5) * ta as f64 / tb as f64,
+         \"speedup_median\": {med:.3}, \"speedup_q1\": {q1:.3}, \"speedup_q3\": {q3:.3}, \"efficiency_median\": {:.3}, \
+         \"ns_per_particle_step\": [{:.1}, {:.1}], \"steal_fraction\": {steal:.4}}}",
+        med * ta as f64 / tb as f64,
         1e9 * sa / (n * pairs) as f64,
         1e9 * sb / (n * pairs) as f64,
+    );
+}
+
+/// Blocks of two steps alternating between `a` and `b` (the first of each block untimed);
+/// prints the ratios of ns per particle-step, a over b: median and quartiles as one JSON line.
+fn alternate_sizes(
+    a: &mut sphjet::Simulation<3>,
+    b: &mut sphjet::Simulation<3>,
+    pairs: usize,
+    scene: &str,
+    dx: [f64; 2],
+) {
+    // Seconds per particle of the second of two steps.
+    let timed = |sim: &mut sphjet::Simulation<3>| {
+        sim.step().expect("step");
+        let n = sim.n_particles();
+        let t = Instant::now();
+        sim.step().expect("step");
+        t.elapsed().as_secs_f64() / n as f64
+    };
+    let (mut ratio, mut sa, mut sb) = (Vec::new(), 0.0, 0.0);
+    let ticks = cpu_ticks();
+    for k in 0..pairs {
+        let (ta, tb) = if k % 2 == 0 {
+            let ta = timed(a);
+            (ta, timed(b))
+        } else {
+            let tb = timed(b);
+            (timed(a), tb)
+        };
+        ratio.push(ta / tb);
+        (sa, sb) = (sa + ta, sb + tb);
+    }
+    let steal = steal_since(ticks);
+    let (med, q1, q3) = quartiles(&mut ratio);
+    println!(
+        "{{\"scene\": \"{scene}\", \"dx\": [{:e}, {:e}], \"n\": [{}, {}], \"threads\": {}, \"pairs\": {pairs}, \
+         \"cost_ratio_median\": {med:.3}, \"cost_ratio_q1\": {q1:.3}, \"cost_ratio_q3\": {q3:.3}, \
+         \"ns_per_particle_step\": [{:.1}, {:.1}], \"steal_fraction\": {steal:.4}}}",
+        dx[0],
+        dx[1],
+        a.n_particles(),
+        b.n_particles(),
+        rayon::current_num_threads(),
+        1e9 * sa / pairs as f64,
+        1e9 * sb / pairs as f64,
     );
 }
 
@@ -132,6 +214,8 @@ fn main() {
     let mut overrides: Vec<(String, String)> = Vec::new();
     let mut dump: Option<String> = None;
     let mut alternate: Option<(usize, usize)> = None;
+    let mut against_dx: Option<f64> = None;
+    let mut resume: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
@@ -143,6 +227,8 @@ fn main() {
             "--warmup" => warmup = val().parse().expect("--warmup N"),
             "--threads" => threads = Some(val().parse().expect("--threads N")),
             "--dump" => dump = Some(val()),
+            "--against-dx" => against_dx = Some(val().parse().expect("--against-dx DX2")),
+            "--resume" => resume = Some(val()),
             "--alternate" => {
                 let v = val();
                 let (a, b) = v.split_once(',').expect("--alternate A,B");
@@ -166,8 +252,21 @@ fn main() {
     };
     let base_kb = status_kb("VmHWM:").unwrap_or(0);
     let t0 = Instant::now();
-    let mut sim = sphjet::Simulation::<3>::new(common::scene_at(&scene, &overrides, dx)).expect("build");
+    let mut sim = match &resume {
+        Some(path) => {
+            let mut file = std::path::PathBuf::from(path);
+            if file.is_dir() {
+                file.push("checkpoint.sphjet");
+            }
+            sphjet::checkpoint::load_as::<3>(&file).unwrap_or_else(|e| panic!("--resume {path}: {e}")).0
+        }
+        None => sphjet::Simulation::<3>::new(common::scene_at(&scene, &overrides, dx)).expect("build"),
+    };
     let build_s = t0.elapsed().as_secs_f64();
+    let dx = sim.scene.dx;
+    if resume.is_some() {
+        scene = sim.scene.name.clone();
+    }
     let build_peak_kb = status_kb("VmHWM:").unwrap_or(0);
     let n = sim.n_particles();
     let n_fluid = sim.particles.count(sphjet::particles::FLUID);
@@ -178,30 +277,43 @@ fn main() {
         alternate_threads(&mut sim, ta, tb, steps, &scene, dx);
         return;
     }
+    if let Some(dx2) = against_dx {
+        let mut other = sphjet::Simulation::<3>::new(common::scene_at(&scene, &overrides, dx2)).expect("build");
+        for _ in 0..warmup {
+            other.step().expect("step");
+        }
+        alternate_sizes(&mut sim, &mut other, steps, &scene, [dx, dx2]);
+        return;
+    }
     let trimmed = trim_heap();
     let reset = reset_peak();
-    let (t1, c1) = (Instant::now(), cpu_seconds());
+    let (t1, c1, ticks) = (Instant::now(), cpu_seconds(), cpu_ticks());
+    // Particle-steps counted at the start of each step (a scene with sources grows).
+    let mut particle_steps = 0usize;
     for _ in 0..steps {
+        particle_steps += sim.n_particles();
         sim.step().expect("step");
     }
     let secs = t1.elapsed().as_secs_f64();
     let cpu = cpu_seconds() - c1;
+    let steal = steal_since(ticks);
     let step_peak_kb = status_kb("VmHWM:").unwrap_or(0);
     if let Some(path) = dump {
         write_dump(&sim, &path);
     }
     let per = |kb: u64| (kb.saturating_sub(base_kb) * 1024) as f64 / n as f64;
     println!(
-        "{{\"scene\": \"{scene}\", \"dx\": {dx:e}, \"h_over_dx\": {}, \"n\": {n}, \"n_fluid\": {n_fluid}, \
+        "{{\"scene\": \"{scene}\", \"dx\": {dx:e}, \"h_over_dx\": {}, \"n\": {n}, \"n_fluid\": {n_fluid}, \"n_end\": {}, \
          \"threads\": {}, \"steps\": {steps}, \"seconds\": {secs:.6}, \"cpu_seconds\": {cpu:.2}, \"cpu_ns_per_particle_step\": {:.1}, \"particle_steps_per_second\": {:.6e}, \
-         \"ns_per_particle_step\": {:.3}, \"build_seconds\": {build_s:.3}, \"base_kb\": {base_kb}, \
+         \"ns_per_particle_step\": {:.3}, \"steal_fraction\": {steal:.4}, \"build_seconds\": {build_s:.3}, \"base_kb\": {base_kb}, \
          \"build_peak_kb\": {build_peak_kb}, \"step_peak_kb\": {step_peak_kb}, \"peak_reset\": {reset}, \"heap_trimmed\": {trimmed}, \
          \"build_peak_bytes_per_particle\": {:.1}, \"step_peak_bytes_per_particle\": {:.1}}}",
-        sim.model.h / dx,
+        sim.model.h / sim.scene.dx,
+        sim.n_particles(),
         rayon::current_num_threads(),
-        1e9 * cpu / (n * steps) as f64,
-        (n * steps) as f64 / secs,
-        1e9 * secs / (n * steps) as f64,
+        1e9 * cpu / particle_steps as f64,
+        particle_steps as f64 / secs,
+        1e9 * secs / particle_steps as f64,
         per(build_peak_kb),
         per(step_peak_kb),
     );

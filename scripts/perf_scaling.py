@@ -9,6 +9,12 @@ once per (size, threads); each run builds the scene, takes `--warmup` steps, the
 `--steps` steps and reports wall and CPU seconds and VmHWM (see examples/perf_step.rs).
 
     python3 scripts/perf_scaling.py [--scene S] [--sizes 10000,100000,...] [--threads 1,2] [--json out.json]
+
+With `--against K` (a per-axis count, with `--per-axis`), each size is instead timed in one
+process with the box of K per side, blocks of two steps alternating between the two
+(`perf_step --against-dx`): the table gives each size's cost per particle-step relative to
+K's, median and quartiles of the pairs, which a machine whose speed drifts between runs
+cannot bias.
 """
 import argparse
 import json
@@ -39,6 +45,8 @@ def main():
     ap.add_argument("--per-axis", help="instead of --sizes: particles per box side, for a periodic box of side L "
                     "(dx = L/n must divide it), e.g. 22,46,100,126 for about 10k, 100k, 1M, 2M")
     ap.add_argument("--set", action="append", default=[], help="scene override KEY=VALUE")
+    ap.add_argument("--against", type=int, help="with --per-axis: time every size interleaved with this one")
+    ap.add_argument("--pairs", type=int, default=10, help="with --against: alternating block pairs per run")
     ap.add_argument("--json", help="write all results here")
     a = ap.parse_args()
     if not os.path.exists(EXE):
@@ -54,6 +62,10 @@ def main():
         cases = [(k ** 3, side / k) for k in (int(s) for s in a.per_axis.split(","))]
     else:
         cases = [(int(s), None) for s in a.sizes.split(",")]
+    if a.against:
+        if not a.per_axis:
+            sys.exit("--against needs --per-axis")
+        return interleaved(a, extra, cases, side / a.against)
     for n, dx in cases:
         for t in [int(s) for s in a.threads.split(",")]:
             d = run(n, t, extra, a.scene, dx)
@@ -74,6 +86,30 @@ def main():
         if t == 2 and (n, 1) in by:
             s = by[(n, 1)]["seconds"] / d["seconds"]
             print(f"| {n} | {s:.2f} | {100 * s / 2:.0f} % |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+def interleaved(a, extra, cases, ref_dx):
+    rows = []
+    for n, dx in cases:
+        if abs(dx - ref_dx) < 1e-12 * ref_dx:
+            continue
+        for t in [int(s) for s in a.threads.split(",")]:
+            cmd = [EXE, "--scene", a.scene, "--dx", repr(dx), "--against-dx", repr(ref_dx), "--steps", str(a.pairs),
+                   "--warmup", "1", "--threads", str(t)] + extra
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            d = json.loads(out.strip().splitlines()[-1])
+            d["command"] = " ".join(["target/release/examples/perf_step"] + cmd[1:])
+            rows.append(d)
+            print(json.dumps(d), file=sys.stderr, flush=True)
+    print("| particles | against | threads | cost ratio: median (quartiles) | ns/particle-step | steal |")
+    print("|---|---|---|---|---|---|")
+    for d in rows:
+        print(f"| {d['n'][0]} | {d['n'][1]} | {d['threads']} | {d['cost_ratio_median']:.3f} "
+              f"({d['cost_ratio_q1']:.3f}-{d['cost_ratio_q3']:.3f}) | {d['ns_per_particle_step'][0]:.0f} / "
+              f"{d['ns_per_particle_step'][1]:.0f} | {100 * d['steal_fraction']:.1f} % |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=1)
