@@ -51,8 +51,8 @@ pub const MAX_SEGMENTS: usize = 2 * ROW_CELLS * ROW_CELLS;
 /// large bounding box: about 60 cells a particle) search their occupied cells instead.
 const DENSE_CELLS_PER_PARTICLE: u128 = 4;
 
-/// The pair pass's slab count is a multiple of this where the layers allow: an even number of
-/// slabs of each parity, shared evenly by 2 (or 4) threads.
+/// On an open last axis the pair pass's slab count is a multiple of this where the layers
+/// allow: an even number of slabs in each of its two classes, shared evenly by 2 (or 4) threads.
 pub const SLAB_MULTIPLE: usize = 4;
 
 /// Source of [`Grid`] rebuild identities, so a [`NeighbourCells`] cache never serves a cell of
@@ -492,23 +492,45 @@ impl<const D: usize> Grid<D> {
         }));
     }
 
-    /// Splits the sorted particles into slabs of whole cell layers along the last axis (the
-    /// most significant of the cell key, so each slab is one index range), each at least
-    /// [`CELLS_PER_SUPPORT`] layers thick. A pair (i, j) with j > i has j in i's slab or the
-    /// next one, or, across a periodic last axis, i in the first slab and j in the last; the
-    /// count is made even there, so slabs of equal parity never share a particle of a pair.
+    /// Slab count of [`Grid::layer_slabs`] and the number of classes the pair pass runs them in
+    /// one after another (slab s in class s mod colours).
     ///
-    /// For load balance the count is a multiple of [`SLAB_MULTIPLE`] where the layers allow
-    /// (so each parity has an even number of slabs), and the cuts fall where the particle
-    /// count is closest to equal shares. Both depend on the grid alone, never on the threads.
+    /// Each slab is at least [`CELLS_PER_SUPPORT`] layers (a support) thick, so the pairs
+    /// (i, j > i) visited from slab s write only to slabs s and s + 1, and, across a periodic
+    /// last axis, slab 0 also to the last one. Two colours keep the writers of one class apart
+    /// on an open axis. A periodic axis closes the chain into a ring, where slab 0 and the
+    /// last but one both write to the last: there three colours are needed and the count is a
+    /// multiple of three.
+    ///
+    /// For load balance each class holds an even number of slabs where the layers allow (the
+    /// count a multiple of [`SLAB_MULTIPLE`], or of 6 on a periodic axis). Count and colours
+    /// depend on the grid alone, never on the threads.
+    pub fn slab_plan(&self) -> (usize, usize) {
+        let most = self.dims[D - 1] / CELLS_PER_SUPPORT;
+        if !self.periodic[D - 1] {
+            let count = if most >= SLAB_MULTIPLE { most - most % SLAB_MULTIPLE } else { most.max(1) };
+            return (count, 2);
+        }
+        match most {
+            0..=2 => (most.max(1), 2),
+            3..=5 => (3, 3),
+            _ => (most - most % 6, 3),
+        }
+    }
+
+    /// How many classes of slabs the pair pass runs one after another ([`Grid::slab_plan`]).
+    pub fn slab_colours(&self) -> usize {
+        self.slab_plan().1
+    }
+
+    /// Splits the sorted particles into [`Grid::slab_plan`]'s count of slabs of whole cell
+    /// layers along the last axis (the most significant of the cell key, so each slab is one
+    /// index range), each at least [`CELLS_PER_SUPPORT`] layers thick, cut where the particle
+    /// count is closest to equal shares.
     pub fn layer_slabs(&self, out: &mut Vec<(usize, usize)>) {
         out.clear();
         let layers = self.dims[D - 1];
-        let most = layers / CELLS_PER_SUPPORT;
-        let mut count = if most >= SLAB_MULTIPLE { most - most % SLAB_MULTIPLE } else { most.max(1) };
-        if self.periodic[D - 1] && count > 1 && count % 2 == 1 {
-            count -= 1;
-        }
+        let count = self.slab_plan().0;
         let stride: u64 = self.dims[..D - 1].iter().map(|&d| d as u64).product();
         let n = self.perm.len();
         let layer_start = |z: usize| {

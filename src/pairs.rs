@@ -4,10 +4,11 @@
 //! it halves the distance tests and the shared part of each pair's work.
 //!
 //! A pair's second particle lies in the same slab of cell layers as the first or in the next
-//! one ([`Grid::layer_slabs`]), so the even slabs run in parallel, then the odd ones; each slab
-//! runs in index order. Every particle therefore receives its terms in an order fixed by the
-//! grid alone: the result is the same for any thread count, and equals the gather pass's to
-//! round-off (the sums run in another order).
+//! one, or across a periodic last axis in the last slab ([`Grid::slab_plan`]). So the slabs run
+//! in classes, one class after another, the slabs of a class in parallel: even and odd slabs,
+//! or, on a periodic last axis, slab index mod 3. Each slab runs in index order. Every particle
+//! therefore receives its terms in an order fixed by the grid alone: the result is the same for
+//! any thread count, and equals the gather pass's to round-off (the sums run in another order).
 
 use crate::grid::{Grid, NeighbourCells, Vector};
 use crate::kernel::Kernel;
@@ -35,13 +36,13 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     assert_eq!(fluid_before.len(), p.x.len() + 1, "Particles::fluid_before is stale: evaluate first");
     let slabs = grid.slabs();
     let out = Outputs { a: SharedMut::new(a), drho: SharedMut::new(drho), xsph: SharedMut::new(xsph) };
-    for parity in 0..2 {
-        slabs.par_iter().skip(parity).step_by(2).for_each(|&(lo, hi)| {
+    let colours = grid.slab_colours();
+    for colour in 0..colours {
+        slabs.par_iter().skip(colour).step_by(colours).for_each(|&(lo, hi)| {
             let mut cells = NeighbourCells::default();
             for i in lo..hi {
-                // SAFETY: this slab and the next hold both particles of every pair visited
-                // from it (`layer_slabs`), and slabs running at once are two apart, so no
-                // index is written by two of them; nothing reads the outputs meanwhile.
+                // SAFETY: the slabs of one class never write the same particle (`slab_plan`),
+                // and nothing reads the outputs meanwhile.
                 // The loop is compiled apart for fluid and for other i, so that the common fluid
                 // case carries no test of i's kind per pair.
                 unsafe {

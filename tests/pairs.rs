@@ -110,15 +110,22 @@ fn pairs_equal_gather_on_the_impinging_jets_sparse_grid() {
 #[test]
 fn pair_pass_is_bit_identical_for_any_thread_count() {
     type All = Terms<true, true, true, true, true>;
-    let s = stepped::<3>("dam-break-3d", &[("dx", "0.04")], 10);
+    identical_for_any_thread_count::<All, 3>(&stepped("dam-break-3d", &[("dx", "0.04")], 10));
+    // Periodic on both axes, so on the last: three classes of slabs, slab 0 writing the last.
+    let s = stepped::<2>("taylor-green-2d", &[("dx", "0.02")], 10);
+    assert_eq!(s.grid.slab_colours(), 3);
+    identical_for_any_thread_count::<All, 2>(&s);
+}
+
+fn identical_for_any_thread_count<T: TermSet, const D: usize>(s: &Simulation<D>) {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| rates::<All, 3>(&s, true))
+        pool.install(|| rates::<T, D>(s, true))
     };
     let one = run(1);
     for t in [2, 3, 7] {
         let r = run(t);
-        let bits = |v: &Rates<3>| {
+        let bits = |v: &Rates<D>| {
             let mut b: Vec<u64> = v.0.iter().chain(&v.2).flat_map(|x| x.iter().map(|c| c.to_bits())).collect();
             b.extend(v.1.iter().map(|d| d.to_bits()));
             b
@@ -128,25 +135,28 @@ fn pair_pass_is_bit_identical_for_any_thread_count() {
 }
 
 /// The invariant the pair pass's parallel writes rest on: the slabs partition the sorted
-/// particles in order, and both particles of every pair (i, j > i) lie in one slab or in two
-/// consecutive ones (or, across a periodic last axis, the first and the last, with an even
-/// count), so slabs of one parity never write the same particle.
+/// particles in order; both particles of every pair (i, j > i) lie in one slab or in two
+/// consecutive ones (or, across a periodic last axis, the first and the last); and the slabs of
+/// one class (slab index mod `slab_colours`) never write the same particle: the slabs that the
+/// pairs visited from one slab reach are disjoint from those reached from any other of its class.
 #[test]
-fn slabs_hold_every_pair_within_two_consecutive_slabs() {
+fn slabs_of_one_class_never_write_the_same_particle() {
     fn check<const D: usize>(name: &str, s: &Simulation<D>, periodic_last: bool) {
         let mut slabs = Vec::new();
         s.grid.layer_slabs(&mut slabs);
+        assert_eq!(slabs, s.grid.slabs(), "{name}: the rebuild's slabs");
         let n = s.particles.len();
         assert_eq!(slabs.first().map(|r| r.0), Some(0), "{name}");
         assert_eq!(slabs.last().map(|r| r.1), Some(n), "{name}");
         assert!(slabs.windows(2).all(|w| w[0].1 == w[1].0 && w[0].0 <= w[0].1), "{name}: not a partition");
-        if periodic_last && slabs.len() > 1 {
-            assert_eq!(slabs.len() % 2, 0, "{name}: odd slab count on a periodic axis");
-        }
+        let colours = s.grid.slab_colours();
         let slab_of = |i: usize| slabs.partition_point(|r| r.1 <= i);
         let last = slabs.len() - 1;
         let mut pairs = 0usize;
+        // reach[s]: the slabs written by the pairs visited from slab s (its own included).
+        let mut reach = vec![std::collections::BTreeSet::new(); slabs.len()];
         for i in 0..n {
+            reach[slab_of(i)].insert(slab_of(i));
             s.grid.for_each_neighbor(&s.particles.x, i, |j, _, _| {
                 if j > i {
                     pairs += 1;
@@ -155,8 +165,20 @@ fn slabs_hold_every_pair_within_two_consecutive_slabs() {
                         b == a || b == a + 1 || (periodic_last && a == 0 && b == last),
                         "{name}: pair ({i}, {j}) in slabs {a} and {b}"
                     );
+                    reach[a].insert(b);
                 }
             });
+        }
+        for c in 0..colours {
+            let mut writer = vec![None; slabs.len()];
+            for a in (c..slabs.len()).step_by(colours) {
+                for &b in &reach[a] {
+                    if let Some(other) = writer[b] {
+                        panic!("{name}: slabs {other} and {a} of class {c} (of {colours}) both write slab {b}");
+                    }
+                    writer[b] = Some(a);
+                }
+            }
         }
         assert!(pairs > 1000 && slabs.len() >= 4, "{name}: {pairs} pairs, {} slabs", slabs.len());
     }
