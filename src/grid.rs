@@ -124,6 +124,10 @@ pub struct Grid<const D: usize> {
     sort_scratch: Vec<u32>,
     /// [`Grid::layer_slabs`] of the current grid (filled by every rebuild).
     slabs: Vec<(usize, usize)>,
+    /// The slab indices of each class in turn, each class's heaviest first ([`Grid::slab_class`]).
+    slab_order: Vec<u32>,
+    /// Where each class starts in `slab_order`, and its end after the last class.
+    class_start: [usize; 4],
 }
 
 impl<const D: usize> Default for Grid<D> {
@@ -151,6 +155,8 @@ impl<const D: usize> Grid<D> {
             row_offsets: Vec::new(),
             sort_scratch: Vec::new(),
             slabs: Vec::new(),
+            slab_order: Vec::new(),
+            class_start: [0; 4],
         }
     }
 
@@ -328,6 +334,16 @@ impl<const D: usize> Grid<D> {
         let mut slabs = std::mem::take(&mut self.slabs);
         self.layer_slabs(&mut slabs);
         self.slabs = slabs;
+        let colours = self.slab_colours();
+        self.slab_order.clear();
+        for c in 0..colours {
+            self.class_start[c] = self.slab_order.len();
+            self.slab_order.extend((c..self.slabs.len()).step_by(colours).map(|s| s as u32));
+            let slabs = &self.slabs;
+            let size = |s: u32| slabs[s as usize].1 - slabs[s as usize].0;
+            self.slab_order[self.class_start[c]..].sort_unstable_by_key(|&s| (std::cmp::Reverse(size(s)), s));
+        }
+        self.class_start[colours] = self.slab_order.len();
         self.rebuild_id = NEXT_REBUILD.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Ok(())
     }
@@ -521,6 +537,13 @@ impl<const D: usize> Grid<D> {
     /// How many classes of slabs the pair pass runs one after another ([`Grid::slab_plan`]).
     pub fn slab_colours(&self) -> usize {
         self.slab_plan().1
+    }
+
+    /// The indices into [`Grid::slabs`] of class `c` (slab index mod [`Grid::slab_colours`]),
+    /// the slabs with the most particles first: a thread that starts on a heavy slab leaves the
+    /// light ones to the others, instead of taking a heavy one last.
+    pub fn slab_class(&self, c: usize) -> &[u32] {
+        &self.slab_order[self.class_start[c]..self.class_start[c + 1]]
     }
 
     /// Splits the sorted particles into [`Grid::slab_plan`]'s count of slabs of whole cell

@@ -36,9 +36,11 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     assert_eq!(fluid_before.len(), p.x.len() + 1, "Particles::fluid_before is stale: evaluate first");
     let slabs = grid.slabs();
     let out = Outputs { a: SharedMut::new(a), drho: SharedMut::new(drho), xsph: SharedMut::new(xsph) };
-    let colours = grid.slab_colours();
-    for colour in 0..colours {
-        slabs.par_iter().skip(colour).step_by(colours).for_each(|&(lo, hi)| {
+    for colour in 0..grid.slab_colours() {
+        // One task per slab, each free to be stolen, heaviest first: rayon's default split of
+        // a class into halves left one thread all of the jets' dense slabs and the other idle.
+        grid.slab_class(colour).par_iter().with_max_len(1).for_each(|&s| {
+            let (lo, hi) = slabs[s as usize];
             let mut cells = NeighbourCells::default();
             for i in lo..hi {
                 // SAFETY: the slabs of one class never write the same particle (`slab_plan`),

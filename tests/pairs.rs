@@ -169,6 +169,13 @@ fn slabs_of_one_class_never_write_the_same_particle() {
                 }
             });
         }
+        // The pair pass runs the classes' slabs from slab_class: each slab once, in its class.
+        let mut listed: Vec<u32> = (0..colours).flat_map(|c| s.grid.slab_class(c).to_vec()).collect();
+        for c in 0..colours {
+            assert!(s.grid.slab_class(c).iter().all(|&k| k as usize % colours == c), "{name}: class {c}");
+        }
+        listed.sort_unstable();
+        assert_eq!(listed, (0..slabs.len() as u32).collect::<Vec<_>>(), "{name}: slab_class");
         for c in 0..colours {
             let mut writer = vec![None; slabs.len()];
             for a in (c..slabs.len()).step_by(colours) {
