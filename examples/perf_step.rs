@@ -68,6 +68,27 @@ fn steal_since(since: (u64, u64)) -> f64 {
     }
 }
 
+/// The timed loop shared by `--alternate` and `--against-dx`: `pairs` rounds of one measurement
+/// of A and one of B (`time(true)` and `time(false)`), in alternating order so that a drift
+/// within a round favours neither. Returns the ratios A/B, the sums of A and of B, and the
+/// steal fraction over the loop.
+fn interleave(pairs: usize, mut time: impl FnMut(bool) -> f64) -> (Vec<f64>, f64, f64, f64) {
+    let (mut ratio, mut sa, mut sb) = (Vec::new(), 0.0, 0.0);
+    let ticks = cpu_ticks();
+    for k in 0..pairs {
+        let (a, b) = if k % 2 == 0 {
+            let a = time(true);
+            (a, time(false))
+        } else {
+            let b = time(false);
+            (time(true), b)
+        };
+        ratio.push(a / b);
+        (sa, sb) = (sa + a, sb + b);
+    }
+    (ratio, sa, sb, steal_since(ticks))
+}
+
 /// Median, first and third quartile of `v` (sorted here).
 fn quartiles(v: &mut [f64]) -> (f64, f64, f64) {
     v.sort_by(f64::total_cmp);
@@ -132,21 +153,7 @@ fn alternate_threads(sim: &mut sphjet::Simulation<3>, ta: usize, tb: usize, pair
     // One untimed step in each pool first (thread start-up, first-touch of per-pool state).
     timed(&pa);
     timed(&pb);
-    let (mut ra, mut sa, mut sb) = (Vec::new(), 0.0, 0.0);
-    let ticks = cpu_ticks();
-    for k in 0..pairs {
-        // Alternate which pool goes first, so a drift within a pair does not favour one.
-        let (a, b) = if k % 2 == 0 {
-            let a = timed(&pa);
-            (a, timed(&pb))
-        } else {
-            let b = timed(&pb);
-            (timed(&pa), b)
-        };
-        ra.push(a / b);
-        (sa, sb) = (sa + a, sb + b);
-    }
-    let steal = steal_since(ticks);
+    let (mut ra, sa, sb, steal) = interleave(pairs, |first| timed(if first { &pa } else { &pb }));
     let (med, q1, q3) = quartiles(&mut ra);
     let n = sim.n_particles();
     println!(
@@ -176,20 +183,7 @@ fn alternate_sizes(
         sim.step().expect("step");
         t.elapsed().as_secs_f64() / n as f64
     };
-    let (mut ratio, mut sa, mut sb) = (Vec::new(), 0.0, 0.0);
-    let ticks = cpu_ticks();
-    for k in 0..pairs {
-        let (ta, tb) = if k % 2 == 0 {
-            let ta = timed(a);
-            (ta, timed(b))
-        } else {
-            let tb = timed(b);
-            (timed(a), tb)
-        };
-        ratio.push(ta / tb);
-        (sa, sb) = (sa + ta, sb + tb);
-    }
-    let steal = steal_since(ticks);
+    let (mut ratio, sa, sb, steal) = interleave(pairs, |first| if first { timed(&mut *a) } else { timed(&mut *b) });
     let (med, q1, q3) = quartiles(&mut ratio);
     println!(
         "{{\"scene\": \"{scene}\", \"dx\": [{:e}, {:e}], \"n\": [{}, {}], \"threads\": {}, \"pairs\": {pairs}, \
@@ -308,7 +302,7 @@ fn main() {
          \"ns_per_particle_step\": {:.3}, \"steal_fraction\": {steal:.4}, \"build_seconds\": {build_s:.3}, \"base_kb\": {base_kb}, \
          \"build_peak_kb\": {build_peak_kb}, \"step_peak_kb\": {step_peak_kb}, \"peak_reset\": {reset}, \"heap_trimmed\": {trimmed}, \
          \"build_peak_bytes_per_particle\": {:.1}, \"step_peak_bytes_per_particle\": {:.1}}}",
-        sim.model.h / sim.scene.dx,
+        sim.model.h / dx,
         sim.n_particles(),
         rayon::current_num_threads(),
         1e9 * cpu / particle_steps as f64,
