@@ -62,9 +62,9 @@ fn axis_count_f(min: f64, max: f64, dx: f64) -> f64 {
 /// All sides when none are listed; never a periodic axis.
 fn wall_sides(s: &Scene, w: &WallBox, d: usize) -> Vec<[bool; 2]> {
     let mut enabled = vec![[false; 2]; d];
-    for a in 0..d {
+    for (a, e) in enabled.iter_mut().enumerate() {
         if !s.periodic(a) && w.sides.is_empty() {
-            enabled[a] = [true, true];
+            *e = [true, true];
         }
     }
     for sd in &w.sides {
@@ -175,10 +175,7 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
     };
     let gmag = g.norm();
     for (bi, b) in s.blocks.iter().enumerate() {
-        let mut counts = [0isize; D];
-        for a in 0..D {
-            counts[a] = axis_count(b.min[a], b.max[a], dx) as isize;
-        }
+        let counts: [isize; D] = std::array::from_fn(|a| axis_count(b.min[a], b.max[a], dx) as isize);
         let mut vel = Vector::<D>::zeros();
         for (a, v) in b.velocity.iter().enumerate() {
             vel[a] = *v;
@@ -301,8 +298,8 @@ fn check_overlap<const D: usize>(s: &Scene, p: &Particles<D>, source: &[u32]) ->
         for code in 0..3usize.pow(last as u32) {
             let mut c = base;
             let mut rest = code;
-            for a in 0..last {
-                c[a] += (rest % 3) as i64 - 1;
+            for ca in c.iter_mut().take(last) {
+                *ca += (rest % 3) as i64 - 1;
                 rest /= 3;
             }
             c[last] -= 1;

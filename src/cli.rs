@@ -256,7 +256,7 @@ fn drive<const D: usize>(
         }
     }
     write_summary(sim, output, wall, sim.n_steps - steps0, opts.threads, &status)?;
-    if !sim.scene.probes.is_none() {
+    if sim.scene.probes.is_some() {
         let rows = crate::io::crossing_rows(&sim.sources.crossings);
         crate::io::write_npy(&output.dir.join("crossings.npy"), &rows, crate::io::CROSSING_COLUMNS.len())?;
     }

@@ -350,9 +350,9 @@ impl<const D: usize> Grid<D> {
 
     fn decode(&self, mut key: u64) -> [usize; D] {
         let mut c = [0usize; D];
-        for a in 0..D {
-            c[a] = (key % self.dims[a] as u64) as usize;
-            key /= self.dims[a] as u64;
+        for (ca, &d) in c.iter_mut().zip(&self.dims) {
+            *ca = (key % d as u64) as usize;
+            key /= d as u64;
         }
         c
     }

@@ -207,7 +207,7 @@ pub fn crossing_rows(c: &[crate::sources::Crossing]) -> Vec<f64> {
 
 /// A 2-D float64 array in NumPy's `.npy` format (version 1.0), written atomically.
 pub fn write_npy(path: &Path, data: &[f64], cols: usize) -> Result<()> {
-    let rows = if cols == 0 { 0 } else { data.len() / cols };
+    let rows = data.len().checked_div(cols).unwrap_or(0);
     let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
     // Magic (6) + version (2) + length (2) + header + '\n' must be a multiple of 64.
     while (10 + header.len() + 1) % 64 != 0 {

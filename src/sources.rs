@@ -172,6 +172,8 @@ impl<const D: usize> Sources<D> {
             // Exact flux: Σ_columns m v / dx = ρ0 V A.
             let area = if D == 3 { PI * r * r } else { n.diameter };
             let sum_v: f64 = columns.iter().map(|(_, v)| v).sum();
+            // Written so that a NaN sum fails too.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(sum_v > 0.0) {
                 return Err(Error::input(
                     format!("nozzle.{k}.diameter"),
