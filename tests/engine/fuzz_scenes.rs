@@ -563,7 +563,7 @@ fn mutate_tree(rng: &mut Rng, tree: &mut toml::Value) {
     match (op, &mut *slot) {
         (1, toml::Value::Float(x)) => *slot = literal(&scaled(rng, *x)),
         (1, toml::Value::Integer(i)) => {
-            *slot = toml::Value::Integer(*rng.pick(&[0, -1, 1, 2, 3, 4, 11, 21, i64::MAX, i64::MIN, *i + 1, *i - 1]))
+            *slot = toml::Value::Integer(*rng.pick(&[0, -1, 1, 2, 3, 4, 11, 21, i64::MAX, i64::MIN, i.wrapping_add(1), i.wrapping_sub(1)]))
         }
         (2, toml::Value::Array(a)) => {
             if rng.chance(0.5) && !a.is_empty() {
@@ -721,8 +721,16 @@ fn run_one(text: &str, overrides: &[(String, String)], tally: &mut Tally) {
 static LAST_PANIC: Mutex<String> = Mutex::new(String::new());
 
 fn fuzz(cases: u64, seed: u64) -> Tally {
-    std::panic::set_hook(Box::new(|info| {
-        *LAST_PANIC.lock().unwrap_or_else(|e| e.into_inner()) = info.to_string();
+    // The tests share one process: only this thread's panics are recorded here, the other
+    // tests' go to the default hook and keep their messages.
+    let fuzz_thread = std::thread::current().id();
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().id() == fuzz_thread {
+            *LAST_PANIC.lock().unwrap_or_else(|e| e.into_inner()) = info.to_string();
+        } else {
+            default_hook(info);
+        }
     }));
     // The input in progress and when it started, for the watchdog.
     let current: Arc<Mutex<(Instant, String, bool)>> = Arc::new(Mutex::new((Instant::now(), String::new(), false)));

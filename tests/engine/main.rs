@@ -1,0 +1,15 @@
+//! The Rust integration tests, one crate (one binary to link instead of one per file).
+
+mod bad_input;
+mod checkpoint;
+mod conservation;
+mod determinism;
+mod diffusion;
+mod fuzz_scenes;
+mod guards;
+mod hydrostatic;
+mod kernels;
+mod neighbors;
+mod pairs;
+mod shifting;
+mod walls;
