@@ -18,7 +18,7 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     pub fn input(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Input { field: field.into(), message: message.into() }
+        Error::Input { field: field.into(), message: compact_numbers(&message.into()) }
     }
     pub fn io(path: impl fmt::Display, err: impl fmt::Display) -> Self {
         Error::Io { path: path.to_string(), message: err.to_string() }
@@ -40,3 +40,25 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// `msg` with every number longer than 17 characters (`{}` of 1e300 prints 301 digits)
+/// rewritten in exponent form, so a message quotes what was given and stays readable.
+fn compact_numbers(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        let (before, from) = rest.split_at(start);
+        out.push_str(before);
+        let len = from.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(from.len());
+        // A trailing full stop ends the sentence; it is not part of the number.
+        let token = from[..len].strip_suffix('.').unwrap_or(&from[..len]);
+        let after = &from[token.len()..];
+        match token.parse::<f64>() {
+            Ok(x) if token.len() > 17 => out.push_str(&format!("{x:e}")),
+            _ => out.push_str(token),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}

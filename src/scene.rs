@@ -589,11 +589,73 @@ fn printable(s: &str) -> String {
     s.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
 }
 
-/// Parse a `--set` value as a TOML literal; anything that is not one is taken as a string.
-fn parse_value(raw: &str) -> toml::Value {
-    match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
-        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.to_string())),
-        Err(_) => toml::Value::String(raw.to_string()),
+/// A deserialiser's message in the scene's words: "invalid type: string "abc", expected f64"
+/// becomes "expected a number, got the text "abc"", with no Rust type names in it.
+fn plain_message(msg: &str) -> String {
+    fn expected(what: &str) -> String {
+        let what = what.trim();
+        match what {
+            "f64" | "f32" => "a number".into(),
+            "usize" | "u64" | "u32" | "u16" | "u8" => "a whole number >= 0".into(),
+            "i64" | "i32" | "i16" | "i8" | "isize" => "a whole number".into(),
+            "a boolean" | "bool" => "true or false".into(),
+            "a sequence" => "a list such as [1.0, 2.0]".into(),
+            "a map" => "a table".into(),
+            w if w.starts_with("struct ") || w.starts_with("a struct") => "a table".into(),
+            w if w.starts_with("tuple struct ") => "a list".into(),
+            w => w.to_string(),
+        }
+    }
+    fn got(what: &str) -> String {
+        let what = what.trim();
+        for (prefix, name) in [("string ", "the text "), ("integer ", ""), ("floating point ", ""), ("boolean ", "")] {
+            if let Some(v) = what.strip_prefix(prefix) {
+                return format!("{name}{}", v.trim_matches('`'));
+            }
+        }
+        match what {
+            "sequence" => "a list".into(),
+            "map" => "a table".into(),
+            w => w.to_string(),
+        }
+    }
+    for kind in ["invalid type: ", "invalid value: "] {
+        if let Some((g, e)) = msg.strip_prefix(kind).and_then(|r| r.split_once(", expected ")) {
+            return format!("expected {}, got {}", expected(e), got(g));
+        }
+    }
+    if let Some((n, e)) = msg.strip_prefix("invalid length ").and_then(|r| r.split_once(", expected ")) {
+        return format!("expected {}, got {n} entries", expected(e));
+    }
+    msg.to_string()
+}
+
+/// Parse a `--set` value as a TOML literal; anything that is not one is taken as a string,
+/// except what opens like a list, table or quoted string (a typo there is reported, not
+/// silently passed on as text). `nan` and `inf` are read in any case (`NaN`, `Inf`).
+fn parse_value(key: &str, raw: &str) -> Result<toml::Value> {
+    let lower = raw.trim().to_ascii_lowercase();
+    let literal = match lower.as_str() {
+        "nan" | "+nan" | "-nan" | "inf" | "+inf" | "-inf" => lower.as_str(),
+        _ => raw,
+    };
+    match toml::from_str::<toml::Table>(&format!("v = {literal}")) {
+        Ok(mut t) => Ok(t.remove("v").unwrap_or(toml::Value::String(raw.to_string()))),
+        Err(e) => {
+            let opening = raw.trim_start().chars().next();
+            if let Some(c @ ('[' | '{' | '"' | '\'')) = opening {
+                let what = match c {
+                    '[' => "a list such as [0.0, -9.81] (check its brackets and commas)",
+                    '{' => "an inline table such as { enabled = true } (check its braces)",
+                    _ => "a quoted string with its closing quote",
+                };
+                return Err(Error::input(
+                    key,
+                    format!("expected {what}, got `{}` ({})", printable(raw), one_line(e.message())),
+                ));
+            }
+            Ok(toml::Value::String(raw.to_string()))
+        }
     }
 }
 
@@ -615,7 +677,7 @@ pub fn apply_override(tree: &mut toml::Value, key: &str, raw: &str) -> Result<()
         cur = match cur {
             toml::Value::Table(t) => {
                 if last {
-                    t.insert(part.to_string(), parse_value(raw));
+                    t.insert(part.to_string(), parse_value(key, raw)?);
                     return Ok(());
                 }
                 t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(Default::default()))
@@ -626,7 +688,7 @@ pub fn apply_override(tree: &mut toml::Value, key: &str, raw: &str) -> Result<()
                     Error::input(key, format!("`{part}` is not an index into this array of {len} entries"))
                 })?;
                 if last {
-                    *slot = parse_value(raw);
+                    *slot = parse_value(key, raw)?;
                     return Ok(());
                 }
                 slot
@@ -658,7 +720,7 @@ impl Scene {
             let path = e.path().to_string();
             let mut field =
                 if path == "." || path.is_empty() { String::new() } else { path.replace('[', ".").replace(']', "") };
-            let msg = printable(&e.inner().to_string());
+            let msg = plain_message(&printable(e.inner().message()));
             // A missing key is reported at its parent table: name the key itself.
             if let Some(key) = msg.strip_prefix("missing field `").and_then(|r| r.split('`').next()) {
                 field = if field.is_empty() { key.to_string() } else { format!("{field}.{key}") };

@@ -100,6 +100,13 @@ def test_bad_override_values_are_value_errors():
         (["run", "dam-break-2d", "--checkpoint-every", "-1"], "--checkpoint-every: expected a time >= 0 s"),
         (["run", "--resume", "/nonexistent/run"], "/nonexistent/run/checkpoint.sphjet"),
         (["run", "dam-break-2d", "--set", "guards.density_band=0"], "guards.density_band"),
+        (["run", "dam-break-2d", "--set", "dx=abc"], 'dx: expected a number, got the text "abc"'),
+        (["run", "dam-break-2d", "--t-end", "nan"], "time.t_end: expected a positive finite number, got NaN"),
+        (["run", "dam-break-2d", "--set", "gravity=[0,-9.81"], "gravity: expected a list such as [0.0, -9.81]"),
+        (["run", "dam-break-2d", "--set", "dx=1e300"], "1e300"),
+        (["run", "dam-break-2d", "--set", "walls.layers=2.5"], "walls.layers: expected a whole number >= 0, got 2.5"),
+        (["run", "dam-break-2d", "--set", "terms=3"], "terms: expected a table, got 3"),
+        (["show", "dam-break-2d", "--set", "block.0.velocity=x"], "block.0.velocity: expected a list"),
     ],
 )
 def test_cli_refuses_bad_input_with_one_line(run_cli, args, expected):
@@ -109,6 +116,10 @@ def test_cli_refuses_bad_input_with_one_line(run_cli, args, expected):
     assert len(lines) == 1, r.stderr
     assert expected in lines[0]
     assert "panicked" not in r.stderr and "Traceback" not in r.stderr
+    # The user's words, not Rust's: no type names, no escaped line breaks, no 301-digit numbers.
+    for word in ("f64", "usize", "u64", "struct ", "sequence", "\\n"):
+        assert word not in lines[0], lines[0]
+    assert not any(len(tok) > 24 and tok.strip(".,").isdigit() for tok in lines[0].split()), lines[0]
 
 
 def test_cli_unwritable_output_folder(run_cli, tmp_path):

@@ -108,7 +108,7 @@ fn unknown_override_keys_are_named() {
 fn wrong_types_are_named() {
     let (f, m) = parse_err(&BASE.replace("dx = 0.01", "dx = \"abc\""), "dx as a string");
     assert_eq!(f, "dx");
-    assert!(m.contains("expected f64"), "{m}");
+    assert_eq!(m, "expected a number, got the text \"abc\"");
     assert_eq!(override_err("dam-break-2d", "dx", "abc").0, "dx");
     assert_eq!(override_err("dam-break-2d", "dx", "").0, "dx");
     assert_eq!(override_err("dam-break-2d", "dim", "2.5").0, "dim");
@@ -119,6 +119,48 @@ fn wrong_types_are_named() {
     // Aliases report the full dotted path.
     assert_eq!(override_err("dam-break-2d", "t_end", "soon").0, "time.t_end");
     assert_eq!(override_err("dam-break-2d", "rho0", "[1000.0]").0, "fluid.rho0");
+}
+
+/// Rust's words for types, which a scene's author never wrote.
+const RUST_WORDS: &[&str] = &["f64", "f32", "usize", "u64", "u32", "i64", "struct", "sequence", "enum", "\\n"];
+
+#[test]
+fn type_errors_speak_the_scene_language() {
+    let cases = [
+        ("dx", "abc", "expected a number, got the text \"abc\""),
+        ("time.cfl", "[1]", "expected a number, got a list"),
+        ("fluid.rho0", "true", "expected a number, got true"),
+        ("walls.layers", "2.5", "expected a whole number >= 0, got 2.5"),
+        ("walls.layers", "-1", "expected a whole number >= 0, got -1"),
+        ("terms", "3", "expected a table, got 3"),
+        ("block.0.min", "abc", "expected a list such as [1.0, 2.0], got the text \"abc\""),
+        ("terms.xsph.enabled", "yes", "expected true or false, got the text \"yes\""),
+    ];
+    for (k, v, want) in cases {
+        let (f, m) = override_err("dam-break-2d", k, v);
+        assert_eq!(f, k, "{k}={v}");
+        assert_eq!(m, want, "{k}={v}");
+    }
+    // Unclosed lists and tables are named as such, not read as text.
+    let (f, m) = override_err("dam-break-2d", "gravity", "[0,-9.81");
+    assert_eq!(f, "gravity");
+    assert!(m.starts_with("expected a list such as [0.0, -9.81] (check its brackets and commas), got `[0,-9.81`"), "{m}");
+    let (f, m) = override_err("dam-break-2d", "terms.xsph", "{ enabled = true");
+    assert_eq!(f, "terms.xsph");
+    assert!(m.contains("inline table"), "{m}");
+    // NaN and Inf as Rust prints them (the CLI's --t-end nan) are numbers, refused as such.
+    let (f, m) = override_err("dam-break-2d", "time.t_end", "NaN");
+    assert_eq!((f.as_str(), m.as_str()), ("time.t_end", "expected a positive finite number, got NaN"));
+    assert_eq!(override_err("dam-break-2d", "dx", "-Inf").1, "expected a positive finite number, got -inf");
+    // A huge number is quoted in exponent form, not as 301 digits.
+    let (f, m) = override_err("dam-break-2d", "dx", "1e300");
+    assert!(m.contains("1e300") && m.len() < 200, "{f}: {m}");
+    for (k, v) in [("dx", "abc"), ("dim", "2.5"), ("gravity", "9.81"), ("kernel", "quintic"), ("walls.layers", "-2"), ("time", "1")] {
+        let (_, m) = override_err("dam-break-2d", k, v);
+        for w in RUST_WORDS {
+            assert!(!m.contains(w), "{k}={v}: {m:?} contains `{w}`");
+        }
+    }
 }
 
 #[test]
