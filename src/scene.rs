@@ -775,6 +775,21 @@ impl Scene {
 
     /// Check every value; the first problem found is returned, naming its key.
     pub fn validate(&self) -> Result<()> {
+        // The name is the default output folder (out/<name>), so it must be one plain file name.
+        let bad_name = self.name.is_empty()
+            || self.name == "."
+            || self.name == ".."
+            || self.name.len() > 200
+            || self.name.chars().any(|c| c == '/' || c == '\\' || c.is_control());
+        if bad_name {
+            return Err(Error::input(
+                "name",
+                format!(
+                    "expected a plain file name, the default output folder out/<name> (no '/' or '\\', not empty, '.' or '..'), got `{}`",
+                    printable(&self.name)
+                ),
+            ));
+        }
         let d = self.dim;
         if d != 2 && d != 3 {
             return Err(Error::input("dim", format!("expected 2 or 3, got {d}")));

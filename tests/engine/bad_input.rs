@@ -515,3 +515,16 @@ fn overlapping_blocks_and_walls_are_refused_and_touching_ones_are_not() {
     let apart = "\n[[block]]\nmin = [0.35, 0.35]\nmax = [0.45, 0.45]\n";
     assert_eq!(build_outcome(apart, &[]), "ok");
 }
+
+#[test]
+fn scene_names_are_plain_file_names() {
+    // The name becomes the default output folder out/<name>: nothing that leaves out/.
+    for bad in ["", ".", "..", "/abs/path", "../../x", "a/b", "a\\b", "tab\there"] {
+        let (f, m) = override_err("dam-break-2d", "name", &toml::Value::String(bad.into()).to_string());
+        assert_eq!(f, "name", "name = {bad:?}");
+        assert!(m.starts_with("expected a plain file name"), "name = {bad:?}: {m}");
+    }
+    for good in ["my-run", "run_2.5", "Sprühnebel", "a b"] {
+        assert!(Scene::load("dam-break-2d", &set("name", &toml::Value::String(good.into()).to_string())).is_ok(), "{good}");
+    }
+}
