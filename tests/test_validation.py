@@ -1,14 +1,23 @@
 """`sphjet validate --quick`: the two coarsest rungs of every validation ladder, each case's
 error held under a bound that a broken term would exceed. Each bound states the quick run's
 measured value (2-core machine, engine as of this test) and what it is there to catch; the
-full ladder and the issue's own bounds at the finest resolution are in docs/validation.md."""
+full ladder and the issue's own bounds at the finest resolution are in docs/validation.md.
+Also: the report writer on the quick results and on the full run stored in docs/validation/,
+and the packaged reference data."""
 
 import json
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from sphjet import validation
+from sphjet.validation import references
+
+ROOT = Path(__file__).resolve().parent.parent
 
 REQUIRED = {
     "case", "resolution", "n_particles", "n_steps", "wall_seconds", "particle_steps_per_second",
@@ -19,10 +28,11 @@ REQUIRED = {
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("validate")
-    assert validation.main(["--quick", "--out", str(out), "--no-docs"]) == 0
+    docs = tmp_path_factory.mktemp("docs")
+    assert validation.main(["--quick", "--out", str(out), "--docs", str(docs)]) == 0
     records = json.loads((out / "results.json").read_text())
     summary = json.loads((out / "summary.json").read_text())
-    return out, records, summary
+    return out, records, summary, docs
 
 
 def finer(records, case):
@@ -33,7 +43,7 @@ def finer(records, case):
 
 
 def test_quick_run_writes_records_plots_and_orders(quick):
-    out, records, summary = quick
+    out, records, summary, _ = quick
     assert {r["case"] for r in records} == set(validation.CASES)
     for r in records:
         assert REQUIRED <= set(r), REQUIRED - set(r)
@@ -45,8 +55,72 @@ def test_quick_run_writes_records_plots_and_orders(quick):
         assert np.isfinite(s["order"])
         assert (out / f"{name}-speed-error.png").stat().st_size > 0
     # Ladders refine by at least 1.5.
-    for name, (_, ladder, *_rest) in validation.CASES.items():
-        assert len(ladder) >= 3 and all(b / a >= 1.5 for a, b in zip(ladder, ladder[1:])), name
+    for name, case in validation.CASES.items():
+        assert len(case.ladder) >= 3 and all(b / a >= 1.5 for a, b in zip(case.ladder, case.ladder[1:])), name
+
+
+def headings(text):
+    return [line for line in text.splitlines() if line.startswith("#")]
+
+
+def test_report_from_the_quick_run(quick):
+    out, records, summary, docs = quick
+    page = (docs / "validation.md").read_text()
+    # One section per case, in registry order, after the summary; no stability or claims (not run).
+    assert headings(page) == ["# Validation: speed against error, and stability on hard cases", "## Summary"] + [
+        f"## {name}" for name in validation.CASES
+    ] + ["## Engine findings"]
+    for name in validation.CASES:
+        assert f"| {name} |" in page
+    # Every figure the page shows was copied next to it, and its results are stored there.
+    figures = re.findall(r"\]\((validation/[^)]+\.png)\)", page)
+    assert figures and all((docs / f).stat().st_size > 0 for f in figures)
+    stored = json.loads((docs / "validation" / "results.json").read_text())
+    assert [r["error"] for r in stored] == [r["error"] for r in records]
+    assert "field" not in stored[0]
+    # The numbers of the text come from the run: the finest Poiseuille error, as a percentage.
+    fin = max((r for r in records if r["case"] == "poiseuille"), key=lambda r: r["resolution"])
+    assert f"{100 * fin['error']:.2f} %" in page
+
+
+def test_report_only_rewrites_the_stored_full_run_as_committed(tmp_path):
+    # docs/validation/ keeps the full run's results; the writer must turn them into the
+    # committed page exactly (the page is regenerated whenever the writer changes).
+    assert validation.main(["--report-only", "--out", str(ROOT / "docs" / "validation"), "--docs", str(tmp_path)]) == 0
+    assert (tmp_path / "validation.md").read_text() == (ROOT / "docs" / "validation.md").read_text()
+
+
+def test_report_only_needs_docs_and_a_run(tmp_path, capsys):
+    assert validation.main(["--report-only", "--out", str(tmp_path)]) == 2
+    assert "needs --docs DIR" in capsys.readouterr().err
+    assert validation.main(["--report-only", "--out", str(tmp_path), "--docs", str(tmp_path / "docs")]) == 2
+    assert "results.json" in capsys.readouterr().err
+    assert not (tmp_path / "docs").exists()
+
+
+def test_packaged_reference_data_keeps_its_sources(monkeypatch):
+    monkeypatch.delenv(references.DATA_DIR_ENV, raising=False)
+    refs = validation.dam_references()
+    assert set(refs) == set(references.DAM_BREAK_FILES)
+    assert "Koshizuka & Oka 1996" in refs["K&O 1996"]["comment"]
+    assert "Martin & Moyce 1952" in refs["M&M 1952 a=2.25in"]["comment"]
+    assert refs["K&O 1996"]["T"][0] == 0.0 and refs["K&O 1996"]["x"][0] == pytest.approx(1.0)
+    assert all(np.all(np.diff(r["T"]) > 0) for r in refs.values())
+
+
+def test_data_dir_override_names_the_variable(tmp_path, monkeypatch):
+    monkeypatch.setenv(references.DATA_DIR_ENV, str(tmp_path))
+    with pytest.raises(FileNotFoundError, match=f"{references.DATA_DIR_ENV}=.*dam_break_front_koshizuka_oka_1996.csv"):
+        validation.dam_references()
+    for name in references.DAM_BREAK_FILES.values():
+        (tmp_path / name).write_text("# test copy\nT,x\n0.5,1.5\n")
+    assert validation.dam_references()["K&O 1996"]["x"].tolist() == [1.5]
+
+
+def test_python_dash_m_runs_the_same_command(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "sphjet.validation", "no-such-case"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode == 2
+    assert "unknown case no-such-case" in r.stderr
 
 
 def test_poiseuille(quick):

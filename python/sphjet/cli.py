@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from . import _core
+from .validation import main as validate_main
 
 
 def _post_process_jets(out_dir: Path) -> None:
@@ -42,9 +43,7 @@ def _post_process_jets(out_dir: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else list(argv)
     if args[:1] == ["validate"]:
-        from .validation import main as vmain
-
-        code = vmain(args[1:])
+        code = validate_main(args[1:])
         if argv is None:
             sys.exit(code)
         return code

@@ -1,9 +1,11 @@
-"""docs/validation.md from the results of a full ``sphjet validate`` run: tables, figures
-(copied to docs/validation/), and the commentary, whose numbers all come from the run."""
+"""docs/validation.md from the results of a ``sphjet validate`` run: tables, figures
+(copied to DOCS/validation/), and the commentary. Every number in the text is read from the
+run's results or computed from the cases' constants and exact solutions; the few figures
+that this run does not measure (earlier runs, papers) are set apart by ``_quoted`` with
+their source."""
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import shutil
@@ -11,7 +13,51 @@ from pathlib import Path
 
 import numpy as np
 
-from . import validation as v
+from .claims import CLAIM_DAM_RES, JETS_DX, JETS_T_END, STRESS_LAMBDAS, TANK_RES, TANK_T_END, VISC_ETA, VISC_TIMES
+from .exact import (
+    CHANNEL_TIMES,
+    GRAVITY,
+    L_CH,
+    L_DAM,
+    NU,
+    PL_TIMES,
+    POWER_LAW,
+    RHO_WATER,
+    T_STEADY,
+    U_MAX,
+    V0_COUETTE,
+    couette_series,
+    poiseuille_series,
+    power_law_wall_viscosity,
+    steady_residual,
+)
+from .measures import parse_failure
+from .results import write_json
+from .stability import (
+    AS_LEVELS,
+    CFL_LEVELS,
+    DISC_R,
+    DISC_RES,
+    DISC_V,
+    FRAGMENT_RADIUS,
+    H_LEVELS,
+    K_LEVELS,
+    STAB_DAM_RES,
+    SCENE_T_END,
+    STAB_TG_RES,
+    STABILITY_SCENES,
+    XSPH_LEVELS,
+)
+
+# The command that regenerates the repository's docs/validation.md (a full run, ~18 min on 2 cores).
+FULL_COMMAND = "scripts/validation_report.sh"
+TAIT_GAMMA = 7.0  # the engine's Tait exponent (docs/model.md): P0 = K ρ0 v_ref² / γ
+PAPER = "Han, Qiang & Liu 2013"
+
+
+def _quoted(text, source):
+    """A statement with figures this run does not measure, marked with where they come from."""
+    return f"{text} *[Not measured by this run: {source}.]*"
 
 
 def _f(x, spec=".3g"):
@@ -82,6 +128,7 @@ def _notes(name, recs, s):
     met = s["bound_met_at_finest"]
     o = s["order"]
     lines = []
+    exact_of = {"poiseuille": (poiseuille_series, U_MAX), "couette": (couette_series, V0_COUETTE)}
     if name in ("poiseuille", "couette"):
         worst = max(fin["errors"], key=fin["errors"].get)
         lines.append(
@@ -93,20 +140,27 @@ def _notes(name, recs, s):
         )
         if name == "poiseuille":
             mid = fin["mid_channel_u_over_scale"]
+            series = [poiseuille_series(np.array([0.5 * L_CH]), t)[0] / U_MAX for t in CHANNEL_TIMES + [T_STEADY]]
             lines.append(
                 "Mid-channel u/u_max at the finest resolution: "
                 + ", ".join(f"{k} {val:.4f}" for k, val in mid.items())
-                + " (Morris et al.: 0.1786, 0.3388, 0.6600, 0.8880 at the four times, 1 at steady state)."
+                + " (the exact series, the curves of Morris et al. 1997: "
+                + ", ".join(f"{u:.4f}" for u in series)
+                + ")."
             )
         lines.append(
             "Walls are the scene's: plates at y = 0 and y = L half a spacing beyond the outermost fluid rows; the periodic length is "
-            "max(0.4 mm, 8 Δx) so that it exceeds three kernel supports at every resolution. \"Steady\" is t = 1 s, where the series' "
-            "transient is below 1e-4 of the steady profile."
+            f"max(0.4 mm, 8 Δx) so that it exceeds three kernel supports at every resolution ({fin['periodic_length'] * 1e3:.3g} mm at "
+            f"{fin['resolution']} across). \"Steady\" is t = {T_STEADY:g} s, where the series' transient is "
+            f"{steady_residual(*exact_of[name]):.1e} of the {'u_max' if name == 'poiseuille' else 'plate speed'}."
         )
         lines.append(
-            f"Max |ρ/ρ0 − 1| at t = 1 s: {fin['max_density_deviation']:.2g} (c0 = 0.01 m/s). In longer runs this slowly grows "
-            "(continuity density of sliding lattice rows); with c0 this small the resulting pressure noise becomes comparable to the "
-            "driving force after a few seconds, which is why the comparison stops at t = 1 s."
+            f"Max |ρ/ρ0 − 1| at t = {T_STEADY:g} s: {fin['max_density_deviation']:.2g} (c0 = {fin['settings']['c0']:.2g} m/s). "
+            + _quoted(
+                "In longer runs this slowly grows (continuity density of sliding lattice rows); with c0 this small the resulting "
+                "pressure noise becomes comparable to the driving force after a few seconds, which is why the comparison stops here.",
+                "longer runs made when the case was set up (issue 3)",
+            )
         )
     elif name == "taylor-green":
         shifted = "shifting" in fin["settings"]["terms"]
@@ -121,24 +175,45 @@ def _notes(name, recs, s):
             f"{fin['disorder']['nn_min_over_dx']:.2f} Δx."
         )
         if shifted:
+            st = fin["settings"]
             lines.append(
                 "Scheme: the scene starts from the vortex's own pressure p = −(ρU²/4)(cos 4πx + cos 4πy), mean zero, so half the "
-                "box is in tension. Plain WCSPH is tensile-unstable there: without the two terms below the KE error at t = 2 was "
-                "93.8 / 99.7 / 92.4 % at 25² / 50² / 100² (previous full run; `--set terms.shifting.enabled=false --set "
-                "terms.density_diffusion.enabled=false` reproduces it), the particles lining up in strands from t ≈ 0.15 s. The "
-                "scene therefore runs with particle shifting (`terms.shifting`, Sun et al. 2017's δ+-SPH form with the convective "
-                "correction of the relative motion; see docs/model.md) and δ-SPH density diffusion (δ = 0.1)."
+                "box is in tension, where plain WCSPH is tensile-unstable. "
+                + _quoted(
+                    "Without the two terms below the KE error at t = 2 was 93.8 / 99.7 / 92.4 % at 25² / 50² / 100², the "
+                    "particles lining up in strands from t ≈ 0.15 s (`--set terms.shifting.enabled=false --set "
+                    "terms.density_diffusion.enabled=false` reproduces it).",
+                    "the full run before shifting existed, docs/validation/results.json at commit caa096f",
+                )
+                + " The scene therefore runs with particle shifting (`terms.shifting`, Sun et al. 2017's δ+-SPH form with the "
+                "convective correction of the relative motion"
+                + (f", coefficient A = {st['shifting']:g}" if st.get("shifting") is not None else "")
+                + "; see docs/model.md) and δ-SPH density diffusion"
+                + (f" (δ = {st['density_diffusion']:g})" if st.get("density_diffusion") is not None else "")
+                + "."
             )
+            h = fin["ke_history"]
+            t = np.array(h["t"])
+            rel = np.abs(np.array(h["ke_over_ke0"]) / np.array(h["exact"]) - 1)
+            off = t[rel > 0.005]
+            late = t >= 1.0
+            # Decay rate of log KE over t ≥ 1 against the exact 2b: the extra dissipation.
+            extra = np.polyfit(t[late], np.log(np.array(h["ke_over_ke0"])[late]), 1)[0] / np.polyfit(t[late], np.log(np.array(h["exact"])[late]), 1)[0] - 1
             lines.append(
-                "What the remaining error is (single runs at 100², `python3 -c \"from sphjet import validation as V; "
-                "print(V.taylor_green(100, {...})['errors'])\"`, this machine): the KE follows the exact decay to within 0.5 % up to "
-                "t ≈ 0.7 and then falls behind at a steady rate, i.e. an extra dissipation of about 3 % of the physical one. It "
-                "grows with the sound speed: with c0 doubled (`eos.p0_factor = 400`) the error at t = 2 is 10.2 % (50²: 6.2 %), so "
-                "it is the numerical dissipation of the weakly compressible pressure noise, not of the viscous term. Without δ-SPH "
-                "it is 7.3 %; without the convective correction of the shift 6.2 % (with δ-SPH). Smaller shifting coefficients "
-                "trade it for an early loss (A = 1: −5.9 % at t = 0.2, −1.1 % at t = 2); h/Δx = 1.0 gives 5.3 %, 1.5 gives 11.9 %. "
-                "Nothing here was chosen to pass: A = 4 is Sun et al.'s coefficient and δ = 0.1 the customary one. For scale, "
-                "PySPH's EDAC scheme keeps the peak speed within 1.5-1.8 % (issue 3)."
+                f"What the remaining error is: at {fin['resolution']}² the KE follows the exact decay to within 0.5 % up to "
+                f"t = {_f(float(off[0]) if len(off) else float('nan'), '.2g')} and over t ≥ 1 decays {_pct(float(extra), '.1f')} faster "
+                "than the exact one (an extra dissipation). "
+                + _quoted(
+                    "It grows with the sound speed: with c0 doubled (`eos.p0_factor = 400`) the error at t = 2 is 10.2 % (50²: 6.2 %), "
+                    "so it is the numerical dissipation of the weakly compressible pressure noise, not of the viscous term. Without "
+                    "δ-SPH it is 7.3 %; without the convective correction of the shift 6.2 % (with δ-SPH). Smaller shifting "
+                    "coefficients trade it for an early loss (A = 1: −5.9 % at t = 0.2, −1.1 % at t = 2); h/Δx = 1.0 gives 5.3 %, "
+                    "1.5 gives 11.9 %.",
+                    "single runs at 100² (`taylor_green(100, overrides)` of sphjet.validation.cases) reported in docs/validation.md "
+                    "at commit c91d3b3",
+                )
+                + " Nothing here was chosen to pass: A = 4 is Sun et al.'s (2017) coefficient and δ = 0.1 the customary one. "
+                + _quoted("For scale, PySPH's EDAC scheme keeps the peak speed within 1.5-1.8 %.", "issue 3")
             )
         else:
             lines.append(
@@ -156,62 +231,85 @@ def _notes(name, recs, s):
         )
         if not met:
             lines.append(
-                "Why: the error is not a settling transient but a lattice instability of the compressed water. The finest run's error "
-                "history (" + ", ".join(f"t = {t:g}: {100 * e:.2f} %" for t, e in zip(h["t"], h["pressure_rms"])) + ") grows after "
-                "t ≈ 0.5 s: starting at the walls and bottom corners, the square lattice under hydrostatic compression rearranges "
-                "along the diagonals into a checkerboard of ±5 % pressure noise (figure), with particles moving off their rows; the "
-                "finer the lattice, the more layers and the larger the region reached by t = 1 s, so the error rises with resolution. "
-                f"The mean profile stays right (slope {100 * abs(fin['dp_dy_over_minus_rho0_g'] - 1):.1f} % off). Plain WCSPH has no "
-                "term that damps this (the scene's artificial "
-                "viscosity α = 0.1 shrinks with h)."
+                "Why: the finest run's error history ("
+                + ", ".join(f"t = {t:g}: {100 * e:.2f} %" for t, e in zip(h["t"], h["pressure_rms"]))
+                + f") is not a settling transient if it grows with time; the mean profile stays right (slope "
+                f"{100 * abs(fin['dp_dy_over_minus_rho0_g'] - 1):.1f} % off), so the error is pressure noise about it (see the "
+                "error field)."
             )
+        st = fin["settings"]
+        av = (st.get("artificial_viscosity") or {}).get("alpha")
         lines.append(
-            "The scene runs with δ-SPH density diffusion (δ = 0.1, hydrostatic part removed; docs/model.md). Without it the "
-            "compressed square lattice rearranges along the diagonals after t ≈ 0.5 s into a checkerboard of ±5 % pressure noise, "
-            "growing with resolution: RMS 3.8 % of ρ0 g H at 80 across at t = 1 s, measured before the term existed (to see it: "
-            "`sphjet run hydrostatic-2d --set dx=0.0025 --set terms.density_diffusion.enabled=false`)."
+            "The scene runs with δ-SPH density diffusion ("
+            + (f"δ = {st['density_diffusion']:g}, " if st.get("density_diffusion") is not None else "")
+            + f"hydrostatic part removed; docs/model.md) and artificial viscosity α = {_f(av, 'g')}. "
+            + _quoted(
+                "Without density diffusion the compressed square lattice rearranges along the diagonals after t ≈ 0.5 s into a "
+                "checkerboard of ±5 % pressure noise, growing with resolution: RMS 3.8 % of ρ0 g H at 80 across at t = 1 s (to see "
+                "it: `sphjet run hydrostatic-2d --set dx=0.0025 --set terms.density_diffusion.enabled=false`).",
+                "the full run before the term existed, docs/validation/results.json at commit f3e3325",
+            )
         )
     elif name == "dam-break":
         comp = fin["compared"]["K&O 1996"]
         lines.append(
             f"At {fin['resolution']} particles across the column the front is {_pct(fin['error'], '.1f')} off K&O at worst "
-            f"(T ≤ 2.5; bound 5 %: {'met' if met else 'NOT met'}); against Martin & Moyce {_pct(fin['errors']['M&M 1952 a=1.125in'], '.1f')} "
-            f"(a = 1.125 in) and {_pct(fin['errors']['M&M 1952 a=2.25in'], '.1f')} (a = 2.25 in). Order {o:+.2f}: the error grows with "
-            "resolution, because the computed front converges to a position ahead of both experiments. Point by point (finest): "
+            f"(T ≤ 2.5; bound {_pct(s['bound'], 'g')}: {'met' if met else 'NOT met'}); against Martin & Moyce "
+            f"{_pct(fin['errors']['M&M 1952 a=1.125in'], '.1f')} (a = 1.125 in) and {_pct(fin['errors']['M&M 1952 a=2.25in'], '.1f')} "
+            f"(a = 2.25 in). Order {o:+.2f}"
+            + (": the error grows with resolution, the computed front converging to a position ahead of the experiments" if o < 0 else "")
+            + ". Point by point (finest): "
             + ", ".join(f"T = {c['T']:.3g}: {c['sim']:.3f} vs {c['ref']:.3f}" for c in comp)
             + "."
         )
+        # The earliest compared time from which the front leads every experiment at every later point.
+        points = sorted((c["T"], c["rel"]) for cs in fin["compared"].values() for c in cs)
+        ahead = next((T for i, (T, _) in enumerate(points) if all(r > 0 for _, r in points[i:])), None)
+        av = (fin["settings"].get("artificial_viscosity") or {}).get("alpha")
+        if not met:
+            lines.append(
+                "Why not met: "
+                + (f"from T = {ahead:.3g} on, the computed front runs ahead of all three experimental series" if ahead is not None else "")
+                + (
+                    " and the gap does not close with resolution (negative order: the coarse runs are closer, their larger "
+                    "numerical dissipation slowing the front). "
+                    if o < 0
+                    else ". "
+                )
+                + "The model is an instantaneous release of an almost inviscid liquid (artificial viscosity "
+                f"α = {_f(av, 'g')}, physical viscosity {_f(fin['settings']['viscosity'], 'g')} Pa s, no surface tension) whose no-slip "
+                "floor is not resolved at these spacings; the experiments had a finite gate-removal time and a real, initially dry "
+                "floor, which retard the surge tip. Numerical solutions of this geometry commonly lead the measured fronts for these "
+                "reasons; no time shift or other adjustment is applied here."
+            )
         lines.append(
-            "Why not met: from T ≈ 0.8 on, the computed front runs ahead of both experiments and the gap does not close with "
-            "resolution (the coarse runs are closer only because their larger numerical dissipation slows the front). The model "
-            "is an instantaneous release of an almost inviscid liquid (artificial viscosity α = 0.02, no physical viscosity, no "
-            "surface tension) whose no-slip floor is not resolved at these spacings; the experiments had a finite gate-removal "
-            "time and a real, initially dry floor, which retard the surge tip. Numerical solutions of this geometry commonly lead "
-            "the measured fronts for these reasons; no time shift or other adjustment is applied here. For scale, shallow-water "
-            "theory (Ritter) gives x/L = 1 + 2T, far ahead of everything. The front is the largest x of fluid particles in the two "
-            "layers nearest the floor (y < 2Δx) plus Δx/2 (so x/L = 1 at T = 0)."
+            "For scale, shallow-water theory (Ritter) gives x/L = 1 + 2T, far ahead of everything. The front is the largest x of "
+            "fluid particles in the two layers nearest the floor (y < 2Δx) plus Δx/2 (so x/L = 1 at T = 0)."
         )
     elif name.startswith("power-law"):
-        n = fin["flow_index"]
+        n, k = fin["flow_index"], fin["consistency"]
+        lim = POWER_LAW[n]
+        eta_wall = power_law_wall_viscosity(n, k)
         lines.append(
-            f"At {fin['resolution']} particles across the steady profile (t = {v.PL_TIMES[-1]:g} s; its change over the last 0.5 s is "
-            f"{fin['steady_change_last_interval']:.1e} of u_max) is {_pct(fin['error'])} off the power-law solution (bound 2 %: "
-            f"{'met' if met else 'NOT met'}), order {o:+.2f}. k = {fin['consistency']:.4g} Pa sⁿ puts the analytic centreline speed at "
-            f"{fin['u_max_exact']:.3g} m/s (sphjet: {fin['u_max_sim']:.3g} m/s)."
+            f"At {fin['resolution']} particles across the steady profile (t = {PL_TIMES[-1]:g} s; its change over the last "
+            f"{PL_TIMES[-1] - PL_TIMES[-2]:g} s is {fin['steady_change_last_interval']:.1e} of u_max) is {_pct(fin['error'])} off the "
+            f"power-law solution (bound {_pct(s['bound'], 'g')}: {'met' if met else 'NOT met'}), order {o:+.2f}. "
+            f"k = {k:.4g} Pa sⁿ puts the analytic centreline speed at {fin['u_max_exact']:.3g} m/s (sphjet: {fin['u_max_sim']:.3g} m/s)."
         )
         if n < 1:
             lines.append(
                 f"The clamp η ≤ η_max binds only within |y − H| < {fin['clamp_band_m'] * 1e6:.0f} µm of the centreline "
-                f"({100 * fin['clamp_band_m'] / v.L_CH:.1f} % of L), where the fluid becomes a near-plug of viscosity η_max; the clamped "
+                f"({100 * fin['clamp_band_m'] / L_CH:.1f} % of L), where the fluid becomes a near-plug of viscosity η_max; the clamped "
                 f"model's exact profile differs from the pure power law by {_pct(fin['errors']['clamped model vs power law'], '.3f')} (L2), "
-                f"so the clamp explains almost none of the error; against the clamped model's own solution the error is "
-                f"{_pct(fin['errors']['steady vs clamped model'])}. η_min never binds (the smallest steady viscosity, at the walls, is "
-                "6.7e-4 Pa s). η_max = 1e-2 Pa s sets the viscous time step (ten times shorter than the Newtonian case)."
+                f"and against the clamped model's own solution the error is {_pct(fin['errors']['steady vs clamped model'])}. "
+                f"η_min = {lim['viscosity_min']:g} Pa s never binds (the smallest steady viscosity, at the walls, is {eta_wall:.2g} Pa s). "
+                f"η_max = {lim['viscosity_max']:g} Pa s sets the viscous time step ({lim['viscosity_max'] / (RHO_WATER * NU):.3g} times "
+                "shorter than the Newtonian case's)."
             )
         else:
             lines.append(
-                f"η_min binds only within {fin['clamp_band_m']:.1g} m of the centreline (never, in practice), η_max = "
-                f"{v.POWER_LAW[n]['viscosity_max']:g} Pa s never (the largest steady viscosity, at the walls, is 1.2e-3 Pa s); "
+                f"η_min = {lim['viscosity_min']:g} Pa s binds only within {fin['clamp_band_m']:.1g} m of the centreline, η_max = "
+                f"{lim['viscosity_max']:g} Pa s never (the largest steady viscosity, at the walls, is {eta_wall:.2g} Pa s); "
                 f"the clamped and pure solutions differ by {_pct(fin['errors']['clamped model vs power law'], '.1e')}."
             )
     return "\n\n".join(lines)
@@ -231,7 +329,6 @@ def _status(r):
 
 
 def _factor_cells(r):
-    f = r["factors"]
     s = r["settings"]
     return [
         _f(s.get("p0_factor"), "g"),
@@ -273,15 +370,15 @@ def _ok(r):
 
 
 def _main_effects(recs):
-    """Over the 18 design runs of one scene: for each factor level, the fraction that survived,
+    """Over the design runs of one scene: for each factor level, the fraction that survived,
     the median max density deviation and the median final disorder."""
     design = [r for r in recs if "l9_row" in r]
     rows = []
     for name, key, levels in [
-        ("K", "p0_factor", v.K_LEVELS),
-        ("CFL", "cfl", v.CFL_LEVELS),
-        ("h/Δx", "h_over_dx", v.H_LEVELS),
-        ("stress", "artificial_stress", v.AS_LEVELS),
+        ("K", "p0_factor", K_LEVELS),
+        ("CFL", "cfl", CFL_LEVELS),
+        ("h/Δx", "h_over_dx", H_LEVELS),
+        ("stress", "artificial_stress", AS_LEVELS),
         ("XSPH", "xsph", [False, True]),
     ]:
         for lev in levels:
@@ -327,30 +424,39 @@ def _k_pairs(recs):
 
 
 def write_report(docs, out, records, summaries, stability, claims, info):
+    """DOCS/validation.md, its figures (the PNGs of ``out``) and the run's JSON, slimmed of the
+    per-particle fields, in DOCS/validation/: enough to rewrite the page with ``--report-only``.
+    Returns the page's path."""
     docs = Path(docs)
     fig_dir = docs / "validation"
     fig_dir.mkdir(parents=True, exist_ok=True)
     out = Path(out)
-    for p in out.glob("*.png"):
-        shutil.copy2(p, fig_dir / p.name)
-    slim = [{k: val for k, val in r.items() if k not in ("field", "profiles", "pressure_rows")} for r in records]
-    (fig_dir / "results.json").write_text(json.dumps(slim, indent=1))
+    if out.resolve() != fig_dir.resolve():
+        for p in out.glob("*.png"):
+            shutil.copy2(p, fig_dir / p.name)
+    write_json(fig_dir / "results.json", [{k: val for k, val in r.items() if k not in ("field", "profiles", "pressure_rows")} for r in records])
+    write_json(fig_dir / "summary.json", {"info": info, "cases": summaries})
     if stability is not None:
-        (fig_dir / "stability.json").write_text(json.dumps([{k: val for k, val in r.items() if k != "history"} for r in stability], indent=1))
+        write_json(fig_dir / "stability.json", [{k: val for k, val in r.items() if k != "history"} for r in stability])
     if claims is not None:
-        (fig_dir / "claims.json").write_text(json.dumps(claims, indent=1, default=str))
+        write_json(fig_dir / "claims.json", claims, default=str)
     m = info["machine"]
     L = []
     L.append("# Validation: speed against error, and stability on hard cases")
     L.append("")
-    L.append(f"Regenerate everything on this page (tables, figures, `docs/validation/*.json`) with one command:\n\n```sh\n{v.FULL_COMMAND}\n```\n")
+    L.append(
+        "Regenerate everything on this page (tables, figures, `docs/validation/*.json`) from the repository root with one "
+        f"command, a full run (`sphjet validate --out out/validation --docs docs`):\n\n```sh\n{FULL_COMMAND}\n```\n"
+    )
     L.append(
         f"Machine: {m['cpu']}, **{m['cores']} cores**, {m['memory_gib']} GiB, {m['system']}, Python {m['python']}; the engine ran "
         f"on **{m['threads']} threads** (rayon's pool over all cores). The whole run took {info['total_wall_seconds'] / 60:.1f} min. "
         "Wall times are the time spent inside `sim.run` (the Python analysis is not counted); other work on the machine "
         "shares the cores, so timings carry some noise. `sphjet validate --quick` runs the two coarsest rungs of every ladder "
         "(the pytest `tests/test_validation.py`); `sphjet validate CASE...` runs chosen cases; `--stability` the stability section "
-        "alone. The code is `python/sphjet/validation.py` (cases, measures), `validation_plots.py`, `validation_report.py` (this page)."
+        "alone; `--docs DIR --report-only` rewrites this page from the results already in `--out` (`docs/validation/` holds them). "
+        "The code is the package `sphjet.validation` (python/sphjet/validation/: `exact`, `measures`, `references` and its `data/`, "
+        "`results`, `cases`, `stability`, `claims`, `plots`, `report` for this page, `cli`)."
     )
     for u in info.get("updated", []):
         L.append("")
@@ -383,7 +489,7 @@ def write_report(docs, out, records, summaries, stability, claims, info):
     L.append(_table(["case", "reference", "error", "finest res.", "error at finest", "bound", "met", "order", "wall s (finest)"], rows))
     L.append("")
     why = {
-        "taylor-green": "with shifting and δ-SPH the vortex is kept, but an extra dissipation that grows with c0 (pressure noise of the weakly compressible scheme) takes the finest rung just past the bound; the coarser 50² rung is within it",
+        "taylor-green": "with shifting and δ-SPH the vortex is kept, but an extra dissipation remains (pressure noise of the weakly compressible scheme)",
         "hydrostatic": "pressure noise of the compressed lattice that density diffusion does not remove at this resolution",
         "dam-break": "the computed front converges ahead of both experiments (gate removal and floor conditions of the experiments are not modelled); no time shift applied",
     }
@@ -392,7 +498,12 @@ def write_report(docs, out, records, summaries, stability, claims, info):
         L.append("Not met, and why (details in each section):")
         L.append("")
         for n in missed:
-            L.append(f"- **{n}**: {_f(summaries[n]['finest_error'], '.3g')} against ≤ {summaries[n]['bound']:g} — {why.get(n, 'see its section')}.")
+            within = [r["resolution"] for r in records if r["case"] == n and r["error"] <= summaries[n]["bound"]]
+            L.append(
+                f"- **{n}**: {_f(summaries[n]['finest_error'], '.3g')} against ≤ {summaries[n]['bound']:g} — {why.get(n, 'see its section')}"
+                + (f"; within the bound at {', '.join(map(str, within))} across" if within else "")
+                + "."
+            )
         L.append("")
     low = [n for n in ("poiseuille", "couette") if n in summaries and summaries[n]["order"] < 1]
     L.append(
@@ -434,42 +545,59 @@ def write_report(docs, out, records, summaries, stability, claims, info):
 
 def _stability_section(stability):
     L = ["## Stability on hard cases", ""]
+    per_scene = {sc: [r for r in stability if r["scene"] == sc] for sc in STABILITY_SCENES}
+    n_runs = sorted({len(recs) for recs in per_scene.values() if recs})
+    n_design = max((sum("l9_row" in r for r in recs) for recs in per_scene.values()), default=0)
+    factorial = len(CFL_LEVELS) * len(H_LEVELS) * len(AS_LEVELS) * len(set(XSPH_LEVELS)) * len(K_LEVELS)
+    paper = next((r["factors"] for r in stability if r["label"] == "paper preset"), None)
+    lam = STRESS_LAMBDAS["paper"]
     L.append(
-        "Three scenes, each run 20 times: the scene's own settings, the seed paper's preset (K = 10, h = Δx, artificial stress "
-        "λ1 = 0.01, λ2 = 0.001, XSPH on, CFL 0.25), and a fractional design of 18 runs — the L9(3⁴) orthogonal array over CFL ∈ "
-        "{0.25, 0.4, 0.6}, h/Δx ∈ {1.0, 1.3, 1.5}, artificial stress ∈ {off, paper, monaghan} and XSPH (its three-level column "
-        "with a dummy level: off, on, on), crossed with K ∈ {10, 100}. Every pair of factors is balanced and each of the 9 settings "
-        "runs at both K, so the K comparison is paired. The full factorial (108 runs per scene) was not run."
+        f"Three scenes, each run {' or '.join(map(str, n_runs))} times: the scene's own settings, the seed paper's preset"
+        + (f" (K = {paper['p0_factor']:g}, h/Δx = {paper['h_over_dx']:g}, artificial stress λ1 = {lam[0]:g}, λ2 = {lam[1]:g}, "
+           f"XSPH {'on' if paper['xsph'] else 'off'}, CFL {paper['cfl']:g})" if paper else "")
+        + f", and a fractional design of {n_design} runs — the L9(3⁴) orthogonal array over CFL ∈ "
+        f"{{{', '.join(f'{c:g}' for c in CFL_LEVELS)}}}, h/Δx ∈ {{{', '.join(f'{c:g}' for c in H_LEVELS)}}}, artificial stress ∈ "
+        f"{{{', '.join(AS_LEVELS)}}} and XSPH (its three-level column with a dummy level: "
+        f"{', '.join('on' if x else 'off' for x in XSPH_LEVELS)}), crossed with K ∈ {{{', '.join(f'{k:g}' for k in K_LEVELS)}}}. "
+        f"Every pair of factors is balanced and each of the 9 settings runs at every K, so the K comparison is paired. The full "
+        f"factorial ({factorial} runs per scene) was not run."
+        + (" This run is the quick one: only the first two runs of each scene." if n_design == 0 else "")
     )
     L.append("")
+    omega = DISC_V / DISC_R
+    tension = 0.5 * RHO_WATER * DISC_V**2
+    p0 = {k: k * RHO_WATER * DISC_V**2 / TAIT_GAMMA for k in K_LEVELS}
+    t_disc = SCENE_T_END["spinning-disc"]
     L.append(
-        f"- **dam break** (dam-break-2d, {v.STAB_DAM_RES} particles across the column, Δx = {v.L_DAM / v.STAB_DAM_RES * 1e3:.1f} mm, "
-        "to t = 3 s: impact on the far wall at t ≈ 0.25 s, the plunging wave and sloshing after it);\n"
-        f"- **Taylor-Green** (taylor-green-2d, {v.STAB_TG_RES}² particles, to t = 5 s);\n"
-        f"- **spinning disc** (sustained negative pressure; TOML built by `validation.spinning_disc_toml`): a disc of water, "
-        f"R = {v.DISC_R * 100:g} cm, {v.DISC_RES} particles per radius, no gravity, no walls, artificial viscosity α = 0.02, set in "
-        f"rigid rotation with rim speed {v.DISC_V:g} m/s (= v_ref). Its exact steady state is rigid rotation with p = ρ0 Ω² (r² − R²)/2: "
-        "the liquid holds itself together by tension alone, −ρ0 v²/2 = −500 Pa at the centre (3.5 % of P0 at K = 100, 35 % at K = 10), "
-        "for as long as it spins. It starts at ρ0 (p = 0), so it first expands slightly and breathes about that state. Why not a "
-        "block pulled off a floor, or a sealed tank: in this engine a wall never holds fluid in tension (see 'Engine findings', "
-        "the sealed-tank check), so the tension must be held by the liquid itself. Caveat: the disc's rim is Rayleigh-Taylor "
-        "unstable even in the continuum (the centrifugal acceleration points from liquid to void and there is no surface tension), "
-        "so break-up starting at the rim is partly physical; its core (r < R/2), in tension and far from the surface, is not, and "
-        "the core's disorder at t = 0.1 s is the tensile-instability measure. Run to t = 1 s (3.2 turns); 'fragmented' is the first "
-        "sample where the RMS radius exceeds 1.1 times its initial value."
+        f"- **dam break** (dam-break-2d, {STAB_DAM_RES} particles across the column, Δx = {L_DAM / STAB_DAM_RES * 1e3:.1f} mm, "
+        f"to t = {SCENE_T_END['dam-break']:g} s: the impact on the far wall, the plunging wave and sloshing after it);\n"
+        f"- **Taylor-Green** (taylor-green-2d, {STAB_TG_RES}² particles, to t = {SCENE_T_END['taylor-green']:g} s);\n"
+        f"- **spinning disc** (sustained negative pressure; TOML built by `sphjet.validation.stability.spinning_disc_toml`): a "
+        f"disc of water, R = {DISC_R * 100:g} cm, {DISC_RES} particles per radius, no gravity, no walls, set in rigid rotation with "
+        f"rim speed {DISC_V:g} m/s (= v_ref). Its exact steady state is rigid rotation with p = ρ0 Ω² (r² − R²)/2: the liquid holds "
+        f"itself together by tension alone, −ρ0 v²/2 = −{tension:.0f} Pa at the centre ("
+        + ", ".join(f"{_pct(tension / p0[k], '.3g')} of P0 at K = {k:g}" for k in K_LEVELS)
+        + "), for as long as it spins. It starts at ρ0 (p = 0), so it first expands slightly and breathes about that state. Why "
+        "not a block pulled off a floor, or a sealed tank: the tension must be held by the liquid itself, not by a wall (see "
+        "'Engine findings', the sealed-tank check). Caveat: the disc's rim is Rayleigh-Taylor unstable even in the continuum (the "
+        "centrifugal acceleration points from liquid to void and there is no surface tension), so break-up starting at the rim is "
+        "partly physical; its core (r < R/2), in tension and far from the surface, is not, and the core's disorder at t = 0.1 s is "
+        f"the tensile-instability measure. Run to t = {t_disc:g} s ({omega * t_disc / (2 * math.pi):.1f} turns); 'fragmented' is the first sample where the RMS radius exceeds {FRAGMENT_RADIUS:g} times its initial value."
     )
     L.append("")
+    c0 = {r["factors"].get("p0_factor"): r["settings"]["c0"] for r in per_scene["dam-break"] if "l9_row" in r}
+    compression = ", ".join(f"{_pct(GRAVITY * 2 * L_DAM / c**2, '.2g')} at K = {k:g}" for k, c in sorted(c0.items()))
     L.append(
         "Measures: outcome (the engine's error names the step and time; 'left the domain' counts as blown up), density noise max "
         "|ρ/ρ0 − 1| over all samples and its RMS over fluid particles at the end (for the dam break this includes the hydrostatic "
-        "compression, ≈ g H/c0²: 0.5 % at K = 100, 5 % at K = 10), energy (dam break: (E − E0)/E0 with E = KE + PE above the floor, "
-        "negative = dissipated; Taylor-Green: KE/KE_exact − 1 at t = 5; disc: KE/KE0 − 1), and particle disorder: the coefficient of "
-        "variation (std/mean) of the nearest-neighbour distance over fluid particles that have a neighbour within 2h (0 on the "
-        "initial lattice; isolated splash particles are left out), at the end and its maximum over the run."
+        f"compression, ≈ g H/c0²{': ' + compression if compression else ''}), energy (dam break: (E − E0)/E0 with E = KE + PE above "
+        "the floor, negative = dissipated; Taylor-Green: KE/KE_exact − 1 at the end; disc: KE/KE0 − 1), and particle disorder: the "
+        "coefficient of variation (std/mean) of the nearest-neighbour distance over fluid particles that have a neighbour within "
+        "2h (0 on the initial lattice; isolated splash particles are left out), at the end and its maximum over the run."
     )
     L.append("")
-    for scene in v.STABILITY_SCENES:
-        recs = [r for r in stability if r["scene"] == scene]
+    for scene in STABILITY_SCENES:
+        recs = per_scene[scene]
         if not recs:
             continue
         L.append(f"### {scene}")
@@ -477,7 +605,7 @@ def _stability_section(stability):
         L.append(_stability_table(recs, scene))
         L.append("")
         if any("l9_row" in r for r in recs):
-            L.append("Main effects over the 18 design runs:")
+            L.append(f"Main effects over the {sum('l9_row' in r for r in recs)} design runs:")
             L.append("")
             L.append(_main_effects(recs))
             L.append("")
@@ -498,13 +626,12 @@ def _stability_notes(scene, recs):
     if failed:
         lines.append("Failures: " + "; ".join(f"{r['label']} ({_factor_desc(r)}): {_status(r)}" for r in failed) + ".")
     if scene == "taylor-green":
-        ke = [r.get("ke_over_ke0_end") for r in recs if r.get("ke_over_ke0_end") is not None]
         grew = [r["label"] for r in recs if r.get("energy_grew")]
         drift = [r["energy_drift"] for r in recs if _ok(r) and r.get("energy_drift") is not None]
         lines.append(
             "All runs have the scene's particle shifting and δ-SPH. "
-            + (f"KE/KE_exact − 1 at t = 5 spans {min(drift):+.2f} to {max(drift):+.2f} over the survivors (exact KE/KE0 "
-               f"{recs[0].get('exact_ke_over_ke0_end', float('nan')):.2g}; at t = 5 the KE is 0.04 % of the start, so this "
+            + (f"KE/KE_exact − 1 at the end (t = {recs[0]['t_reached']:g}) spans {min(drift):+.2f} to {max(drift):+.2f} over the "
+               f"survivors (exact KE/KE0 {_pct(recs[0].get('exact_ke_over_ke0_end', float('nan')), '.2g')} of the start, so this "
                "measure is sensitive); " if drift else "")
             + (f"in {', '.join(grew)} the kinetic energy grows between samples (noise fed by the integrator at large CFL)" if grew else "no run gains energy between samples")
             + "."
@@ -519,16 +646,24 @@ def _stability_notes(scene, recs):
         ldrift_x = max((abs(r.get("angular_momentum_drift") or 0.0) for r in recs if r["settings"]["xsph"]), default=float("nan"))
         if ft:
             lines.append(
-                f"The disc fragments in {len(ft)} of {len(recs)} runs (RMS radius > 1.1 R_rms,0 first at t = {min(ft):.3g}-{max(ft):.3g} s)"
+                f"The disc fragments in {len(ft)} of {len(recs)} runs (RMS radius > {FRAGMENT_RADIUS:g} R_rms,0 first at "
+                f"t = {min(ft):.3g}-{max(ft):.3g} s)"
                 + (f" and the run then stops when a piece leaves the domain (t = {min(bt):.3g}-{max(bt):.3g} s)" if bt else "")
-                + ". Core disorder at t = 0.1 s, median by artificial stress: "
-                + ", ".join(f"{k} {np.nanmedian(vals):.2f}" for k, vals in by_as.items())
-                + ". Without artificial stress the core, in tension and far from the surface, breaks into strands within a few "
-                "hundredths of a second (the tensile instability); Monaghan's parameters keep it ordered longest, the paper's "
-                "tenfold smaller λ1 much less so; but no setting keeps the disc together, because its rim sheds fingers "
-                f"(Rayleigh-Taylor). Angular momentum is conserved to {ldrift:.1e} without XSPH (pairwise central forces) and "
-                f"{ldrift_x:.1e} with it (XSPH moves particles off their momentum)."
+                + "."
             )
+        if by_as:
+            medians = {k: float(np.nanmedian(vals)) for k, vals in by_as.items()}
+            lines.append(
+                "Core disorder at t = 0.1 s (the core is in tension and far from the surface: the tensile-instability measure), "
+                "median by artificial stress: "
+                + ", ".join(f"{k} {m:.2f}" for k, m in medians.items())
+                + f"; most ordered with {min(medians, key=medians.get)}."
+                + (" No setting keeps the disc together: its rim sheds fingers (Rayleigh-Taylor)." if len(ft) == len(recs) else "")
+            )
+        lines.append(
+            f"Angular momentum is conserved to {ldrift:.1e} without XSPH (pairwise central forces) and {ldrift_x:.1e} with it "
+            "(XSPH moves particles off their momentum)."
+        )
     if base and paper:
         lines.append(f"Scene defaults: {_status(base)}; paper preset: {_status(paper)}.")
     return " ".join(lines)
@@ -543,10 +678,12 @@ def _claims_section(claims, stability):
     L = ["## The seed paper's two claims", ""]
     L.append("### 1. K = 10 against K = 100")
     L.append("")
+    ks = sorted(r["p0_factor"] for r in claims["k_dam_break"])
     L.append(
-        "The paper (Han, Qiang & Liu 2013) chose K = 10 in P0 = K ρ0 v_ref²/γ because K = 100 made its high-speed runs unstable and "
-        "slow. K sets c0 = sqrt(K) v_ref, hence the acoustic time step (Δt ∝ 1/c0: 3.16 times shorter at K = 100) and the "
-        "compressibility (density variation ≈ M²/2 = 1/(2K))."
+        f"The paper ({PAPER}) chose K = 10 in P0 = K ρ0 v_ref²/γ because K = 100 made its high-speed runs unstable and "
+        "slow. K sets c0 = sqrt(K) v_ref, hence the acoustic time step (Δt ∝ 1/c0"
+        + (f": {math.sqrt(ks[-1] / ks[0]):.3g} times shorter at K = {ks[-1]:g}" if len(ks) > 1 else "")
+        + ") and the compressibility (density variation ≈ M²/2 = 1/(2K))."
     )
     L.append("")
     rows = []
@@ -567,7 +704,7 @@ def _claims_section(claims, stability):
             ]
         )
     L.append(
-        f"Dam break, {v.CLAIM_DAM_RES} particles across (the scene's resolution), run to t = 1 s (the front error is taken for T ≤ 2.5, "
+        f"Dam break, {CLAIM_DAM_RES} particles across (the scene's resolution), run to t = 1 s (the front error is taken for T ≤ 2.5, "
         "the rest over 0 < t ≤ 1 s):"
     )
     L.append("")
@@ -593,12 +730,12 @@ def _claims_section(claims, stability):
                 _f(of.get("5d"), ".3f"),
             ]
         )
-    L.append(f"Impinging jets (the paper's scene at 4.7 m/s), Δx = {v.JETS_DX * 1e3:g} mm, t_end = {v.JETS_T_END * 1e3:g} ms, through `sphjet run impinging-jets --set dx={v.JETS_DX} --set p0_factor=K`:")
+    L.append(f"Impinging jets (the scene of the paper's 4.7 m/s case), Δx = {JETS_DX * 1e3:g} mm, t_end = {JETS_T_END * 1e3:g} ms, through `sphjet run impinging-jets --set dx={JETS_DX} --set p0_factor=K`:")
     L.append("")
     L.append(_table(["run", "status", "wall s", "steps", "mean Δt (s)", "c0 (m/s)", "max |ρ/ρ0−1|", "sheet speed / V", "max dev. from Hasson-Peck, |φ| ≤ 30°, r = 5d", "outflux / inflow at 5d"], rows))
     L.append("")
     if stability:
-        for scene in v.STABILITY_SCENES:
+        for scene in STABILITY_SCENES:
             recs = [r for r in stability if r["scene"] == scene]
             if any("l9_row" in r for r in recs):
                 L.append(f"Paired K runs of the stability matrix, {scene}:")
@@ -609,12 +746,16 @@ def _claims_section(claims, stability):
     L.append("")
     L.append("### 2. Monaghan's artificial-stress parameters against the paper's")
     L.append("")
+    off = next(r for r in claims["stress_viscous_dam_break"] if r["preset"] == "off")
+    st = off["settings"]
+    (m1, m2), (p1, p2) = STRESS_LAMBDAS["monaghan"], STRESS_LAMBDAS["paper"]
     L.append(
-        f"The paper replaced Monaghan's λ1 = 0.2, λ2 = 0.01 by λ1 = 0.01, λ2 = 0.001 because, it says, Monaghan's values let the "
+        f"The paper replaced Monaghan's λ1 = {m1:g}, λ2 = {m2:g} by λ1 = {p1:g}, λ2 = {p2:g} because, it says, Monaghan's values let the "
         "stress term swamp the viscous term under compression ('viscous distortion'). Test: the dam break made viscous "
-        f"(η = {v.VISC_ETA} Pa s, Morris laminar viscosity on, the scene's α = 0.02 artificial viscosity kept), {v.CLAIM_DAM_RES} particles "
-        "across, K = 100, run with artificial stress off, paper and monaghan (n_s = 4, f = W(r)/W(Δx), h = 1.3 Δx) to t = 0.4 s "
-        "(impact on the far wall at t ≈ 0.22-0.26 s). Each run's velocity field is compared, particle by particle (by id), with the "
+        f"(η = {VISC_ETA} Pa s, Morris laminar viscosity on, the scene's α = {_f((st.get('artificial_viscosity') or {}).get('alpha'), 'g')} "
+        f"artificial viscosity kept), {CLAIM_DAM_RES} particles across, K = {_f(st.get('p0_factor'), 'g')}, run with artificial stress "
+        f"off, paper and monaghan (f = W(r)/W(Δx), h = {st['h_over_dx']:g} Δx) to t = {VISC_TIMES[-1]:g} s, "
+        "past the impact on the far wall. Each run's velocity field is compared, particle by particle (by id), with the "
         "run without artificial stress: RMS over fluid particles of |v − v_off|, over the RMS of |v_off|. Extra runs calibrate and "
         "dissect it: 'control' (no stress, CFL 0.2 instead of 0.25: a change that leaves the model alone, so it shows how much any "
         "small perturbation moves this flow), Monaghan's λ1 with the paper's λ2 and the other way round (which coefficient matters?), "
@@ -635,7 +776,6 @@ def _claims_section(claims, stability):
         )
     L.append(_table(["run", "λ1, λ2", "compared with", "outcome", "wall s", "mean Δt"] + [f"RMS Δv/|v| {t}" for t in (times or [])] + ["same, x > 3L at t = 0.3", "max |ρ/ρ0−1| end", "min p / P0 end", "disorder end"], rows))
     L.append("")
-    off = next(r for r in claims["stress_viscous_dam_break"] if r["preset"] == "off")
     ratio = off.get("stress_to_viscous_ratio_t0.3")
     if ratio:
         L.append(
@@ -655,7 +795,7 @@ def _claims_section(claims, stability):
 def _status_claim(r):
     if r["status"] == "ok":
         return "ran"
-    step, t = v._parse_failure(r.get("message"))
+    step, t = parse_failure(r.get("message"))
     return f"**blew up** t = {t:.3g} s" if t is not None else "**blew up**"
 
 
@@ -672,7 +812,10 @@ def _claim1_verdict(claims, stability):
         )
         if j.get(10.0, {}).get("n_steps") and j.get(100.0, {}).get("n_steps"):
             txt += f" and {j[100.0]['n_steps'] / j[10.0]['n_steps']:.2f} times on the jets (wall ×{j[100.0]['wall_seconds'] / j[10.0]['wall_seconds']:.2f})"
-        txt += "; the acoustic limit sets Δt, so the cost grows as about sqrt(K) = 3.16 (less where the force limit binds)."
+        txt += (
+            f"; the acoustic limit sets Δt, so the cost grows as about sqrt({b['p0_factor']:g}/{a['p0_factor']:g}) = "
+            f"{math.sqrt(b['p0_factor'] / a['p0_factor']):.3g} (less where the force limit binds)."
+        )
         parts.append(txt)
         aa, ba = a.get("after", {}), b.get("after", {})
         parts.append(
@@ -687,16 +830,17 @@ def _claim1_verdict(claims, stability):
         hp10 = (j[10.0].get("hasson_peck_max_rel_dev_30deg") or {}).get("5d")
         hp100 = (j[100.0].get("hasson_peck_max_rel_dev_30deg") or {}).get("5d")
         parts.append(
-            f"**Jets (4.7 m/s, coarse): both run; K = 10 is closer to sheet theory here.** Status K = 10 {j[10.0].get('status')}, "
+            "**Jets (the 4.7 m/s case, coarse)"
+            + (f": K = {'10' if hp10 < hp100 else '100'} is closer to sheet theory here" if hp10 is not None and hp100 is not None else "")
+            + f".** Status K = 10 {j[10.0].get('status')}, "
             f"K = 100 {j[100.0].get('status')}; sheet speed/V {_f(j[10.0].get('sheet_speed_over_jet_speed'), '.3f')} against "
             f"{_f(j[100.0].get('sheet_speed_over_jet_speed'), '.3f')}, largest deviation from Hasson-Peck (|φ| ≤ 30°, 5d) "
             f"{_f(hp10, '.2f')} against {_f(hp100, '.2f')}. The max density deviation is about the same at both K "
-            f"({_f(j[10.0].get('max_density_deviation'))}, {_f(j[100.0].get('max_density_deviation'))}), though M²/2 differs tenfold: "
-            "so it is not the bulk compressibility but a few outlying particles (see 'Engine findings')."
+            f"({_f(j[10.0].get('max_density_deviation'))}, {_f(j[100.0].get('max_density_deviation'))}); M²/2 = 1/(2K) differs tenfold."
         )
     if stability:
         counts = []
-        for scene in v.STABILITY_SCENES:
+        for scene in STABILITY_SCENES:
             design = [r for r in stability if r["scene"] == scene and "l9_row" in r]
             if not design:
                 continue
@@ -722,11 +866,11 @@ def _claim1_verdict(claims, stability):
         parts.append(
             f"**Stability matrix (coarse):** runs that survived (ran to the end, held together, no energy from nowhere) at K = 10 "
             f"against K = 100: {desc} — {verdict}. Failures by level over {' and '.join(scenes_in)}: CFL "
-            + ", ".join(f"{c:g}: {fails('cfl', c)}" for c in v.CFL_LEVELS)
+            + ", ".join(f"{c:g}: {fails('cfl', c)}" for c in CFL_LEVELS)
             + "; stress "
-            + ", ".join(f"{a}: {fails('artificial_stress', a)}" for a in v.AS_LEVELS)
+            + ", ".join(f"{a}: {fails('artificial_stress', a)}" for a in AS_LEVELS)
             + "; K "
-            + ", ".join(f"{k:g}: {fails('p0_factor', k)}" for k in v.K_LEVELS)
+            + ", ".join(f"{k:g}: {fails('p0_factor', k)}" for k in K_LEVELS)
             + "."
         )
     if 10.0 in d and 100.0 in d:
@@ -743,8 +887,8 @@ def _claim1_verdict(claims, stability):
             hp10 = (j[10.0].get("hasson_peck_max_rel_dev_30deg") or {}).get("5d")
             hp100 = (j[100.0].get("hasson_peck_max_rel_dev_30deg") or {}).get("5d")
             if hp10 is not None and hp100 is not None:
-                ov.append(f"On the jets (4.7 m/s, Δx = 0.4 mm) K = {'10' if hp10 < hp100 else '100'} is the closer to Hasson-Peck.")
-        ov.append("The paper's instability at K = 100 was reported at 13.6 and 32.6 m/s, which this report does not run.")
+                ov.append(f"On the jets (Δx = {JETS_DX * 1e3:g} mm) K = {'10' if hp10 < hp100 else '100'} is the closer to Hasson-Peck.")
+        ov.append(_quoted("The paper's instability at K = 100 was reported at 13.6 and 32.6 m/s, which this report does not run.", PAPER))
         parts.append(" ".join(ov))
     return "\n\n".join(parts)
 
@@ -821,56 +965,65 @@ def _engine_section(summaries, stability, claims):
     items = []
     items.append(
         "**Particle shifting (Taylor-Green).** The Tait EOS puts the Taylor-Green vortex (mean pressure 0) half in tension, "
-        "where plain WCSPH is unstable; a background pressure p_b = P0 was tried (session 2) and did not help. The engine now has "
-        "`terms.shifting` (Sun et al. 2017; a pass of its own after the fused force pass, run only when enabled): a drift "
-        "velocity −A h U Σ_j [1 + 0.2 (W_ij/W(Δx))⁴] ∇W_ij V_j plus the convective terms (u_s·∇)v and u_s·∇ρ, skipped for "
-        "particles with a truncated kernel (free surface), its diffusion number held at ≤ 0.1 per acoustic step (uncapped, "
-        "it blew up 4 of the 18 stability runs, all K = 10 at h = Δx). Enabled in `taylor-green-2d` only; the shear flows, the dam break and the jets "
-        "run without it."
+        "where plain WCSPH is unstable. The engine has `terms.shifting` (Sun et al. 2017; a pass of its own after the fused force "
+        "pass, run only when enabled): a drift velocity −A h U Σ_j [1 + 0.2 (W_ij/W(Δx))⁴] ∇W_ij V_j plus the convective terms "
+        "(u_s·∇)v and u_s·∇ρ, skipped for particles with a truncated kernel (free surface), its diffusion number held at ≤ 0.1 "
+        "per acoustic step. "
+        + _quoted(
+            "A background pressure p_b = P0 was tried first and did not help; uncapped, the shift blew up the K = 10 runs at "
+            "h = Δx within 0.06 s.",
+            "development runs, commit caa096f",
+        )
+        + " Enabled in `taylor-green-2d` only; the shear flows, the dam break and the jets run without it."
     )
     items.append(
-        "**Density diffusion (hydrostatic tank).** Without it the tank's square lattice rearranges under compression "
-        "(checkerboard pressure noise growing from t ≈ 0.5 s at 40 and 80 across; 3.8 % RMS of ρ0 g H at 80 across). The engine "
-        "now has δ-SPH as a fifth optional, const-generic term (`terms.density_diffusion`, Molteni & Colagrossi 2009 with the "
-        "hydrostatic part of the density difference removed after Fourtakas et al. 2019), enabled in `hydrostatic-2d` only; "
-        "the shear flows, the dam break and the jets run without it, as the seed paper's model has none."
+        "**Density diffusion (hydrostatic tank).** The engine has δ-SPH as an optional, const-generic term "
+        "(`terms.density_diffusion`, Molteni & Colagrossi 2009 with the hydrostatic part of the density difference removed after "
+        "Fourtakas et al. 2019), enabled in `hydrostatic-2d` only, against the checkerboard pressure noise of the tank's "
+        "compressed lattice (see the hydrostatic section); the shear flows, the dam break and the jets run without it, as the "
+        "seed paper's model has none."
     )
     tank = (claims or {}).get("sealed_tank")
     if tank:
         on = next((t for t in tank if t["clamp_negative_pressure"]), None)
         off = next((t for t in tank if not t["clamp_negative_pressure"]), None)
         if off:
+            # Held: the top row's tension within half of the exact one.
+            held = abs(off["top_row_pressure"] - off["top_row_pressure_exact"]) <= 0.5 * abs(off["top_row_pressure_exact"])
             items.append(
-                "**A wall cannot hold liquid in tension, even with `walls.clamp_negative_pressure = false`.** Sealed tank check "
-                "(hydrostatic-2d closed by a lid at the water's top, 20 across, started at ρ0 and rest, to t = 2 s): the exact static "
-                f"state has p = ρ0 g (H/2 − y), {off['top_row_pressure_exact']:.0f} Pa on the top row; sphjet gives "
-                f"{off['top_row_pressure']:.0f} Pa with the clamp off"
+                ("**A wall holds liquid in tension with `walls.clamp_negative_pressure = false`.** " if held else
+                 "**A wall cannot hold liquid in tension, even with `walls.clamp_negative_pressure = false`.** ")
+                + f"Sealed tank check (hydrostatic-2d closed by a lid at the water's top, {TANK_RES} across, started at ρ0 and rest, "
+                f"to t = {TANK_T_END:g} s): the exact static state has p = ρ0 g (H/2 − y), {off['top_row_pressure_exact']:.0f} Pa on "
+                f"the top row; sphjet gives {off['top_row_pressure']:.0f} Pa with the clamp off"
                 + (f" and {on['top_row_pressure']:.0f} Pa with it on" if on else "")
                 + f" (bottom row {off['bottom_row_pressure']:.0f} Pa against {off['bottom_row_pressure_exact']:.0f}; RMS pressure "
-                f"error {_pct(off['pressure_rms_error_over_rho0_g_H'], '.0f')} of ρ0 g H): the water behaves as if the lid were not "
-                "there. Cause: `src/physics.rs` `particle_rates` drops the fluid particle's own tension in every wall pair "
-                "(`let pi_term_wall = pi_term.max(0.0);`) whatever the clamp setting, so a wall pulls with at most half the pair "
-                "force and the fluid next to it relaxes to p ≥ 0. Suggested change: `let pi_term_wall = if model.clamp_wall_pressure "
-                "{ pi_term.max(0.0) } else { pi_term };` (the clamp then means what its name says). This is also why the "
-                "stability section's tension scene has no walls."
+                f"error {_pct(off['pressure_rms_error_over_rho0_g_H'], '.0f')} of ρ0 g H)"
+                + ("." if held else ": the water behaves as if the lid were not there (the wall term of `particle_rates` in "
+                   "src/physics.rs, where the clamp acts). The stability section's tension scene has no walls for this reason.")
             )
     if claims and claims.get("k_dam_break"):
         k10 = next((r for r in claims["k_dam_break"] if r["p0_factor"] == 10.0), None)
         if k10 and k10["status"] != "ok":
             items.append(
-                f"**Walls leak at K = 10.** The 2-D dam break at 40 across and K = 10 stops with: {k10['message']} — a fluid "
-                "particle crossed the three wall layers after the impact. Boundary particles push only through the pressure bracket, "
-                "so a particle fast enough (Mach ≈ 0.8 at K = 10) passes between them; a no-penetration safeguard (e.g. reflecting "
+                f"**Walls leak at K = 10.** The 2-D dam break at {CLAIM_DAM_RES} across and K = 10 stops with: {k10['message']} — a "
+                "fluid particle crossed the wall layers after the impact. Boundary particles push only through the pressure bracket, "
+                "so a particle fast enough passes between them; a no-penetration safeguard (e.g. reflecting "
                 "fluid that crosses a wall plane, or a Lennard-Jones-like repulsion of the outer layer) would keep such runs alive."
             )
     if claims and claims.get("k_jets"):
-        j = claims["k_jets"]
-        items.append(
-            "**Jets density deviation independent of K** (for the jets engineer): max |ρ/ρ0 − 1| is "
-            + ", ".join(f"{_f(r.get('max_density_deviation'))} at K = {r['p0_factor']:g}" for r in j)
-            + " (dx = 0.4 mm, 10 ms), though the bulk compressibility 1/(2K) differs tenfold; worth locating (nozzle exits, "
-            "impingement point or isolated spray particles)."
-        )
+        j = [r for r in claims["k_jets"] if r.get("max_density_deviation")]
+        dev = [r["max_density_deviation"] for r in j]
+        ks = [r["p0_factor"] for r in j]
+        # "Independent of K": within a factor 2 while 1/(2K) changes by the K ratio.
+        if len(j) > 1 and max(dev) <= 2 * min(dev) and max(ks) / min(ks) > 2:
+            items.append(
+                "**Jets density deviation independent of K** (for the jets engineer): max |ρ/ρ0 − 1| is "
+                + ", ".join(f"{_f(r['max_density_deviation'])} at K = {r['p0_factor']:g}" for r in j)
+                + f" (dx = {JETS_DX * 1e3:g} mm, {JETS_T_END * 1e3:g} ms), though the bulk compressibility 1/(2K) differs "
+                f"{max(ks) / min(ks):g}-fold: not the bulk compressibility but a few outlying particles; worth locating (nozzle "
+                "exits, impingement point or isolated spray particles)."
+            )
     L += [f"{i + 1}. {t}" for i, t in enumerate(items)]
     L.append("")
     return L

@@ -1,6 +1,7 @@
 """Figures of ``sphjet validate`` (matplotlib, Agg backend): speed against error per case, and
 the pictures behind each case's numbers. Every function writes PNGs under ``out`` and returns
-their file names."""
+their file names. matplotlib is imported only when a figure is drawn (``sphjet.plots._pyplot``
+defers it), so the runs themselves do not need it."""
 
 from __future__ import annotations
 
@@ -9,7 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import _pyplot, _save
+from ..plots import _pyplot, _save
+from .claims import VISC_ETA
+from .exact import H_TANK, L_CH, L_DAM, POWER_LAW, U_MAX, V0_COUETTE, couette_series, poiseuille_series, power_law_clamped, power_law_exact
+from .references import dam_references
+from .stability import STABILITY_SCENES
 
 
 def speed_error(name, recs, summary, path):
@@ -39,8 +44,6 @@ def speed_error(name, recs, summary, path):
 
 
 def channel_profiles(name, recs, exact, path, scale):
-    from .validation import L_CH
-
     plt = _pyplot()
     r = recs[-1]
     fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
@@ -73,8 +76,6 @@ def tg_decay(recs, path):
 
 
 def hydrostatic_plots(recs, path_profile, path_field):
-    from .validation import H_TANK
-
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
     ax = axes[0]
@@ -109,7 +110,7 @@ def hydrostatic_plots(recs, path_profile, path_field):
     plt.close(fig)
 
 
-def dam_front(recs, refs, path, title="dam break: surge front"):
+def dam_front_figure(recs, refs, path, title="dam break: surge front"):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
     for i, r in enumerate(recs):
@@ -132,8 +133,6 @@ def dam_front(recs, refs, path, title="dam break: surge front"):
 
 
 def power_law_profile(name, recs, path):
-    from .validation import L_CH, POWER_LAW, power_law_clamped, power_law_exact
-
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
     n, k = recs[-1]["flow_index"], recs[-1]["consistency"]
@@ -152,8 +151,6 @@ def power_law_profile(name, recs, path):
 
 
 def case_plots(name, recs, summary, out):
-    from . import validation as v
-
     out = Path(out)
     files = []
     p = out / f"{name}-speed-error.png"
@@ -161,11 +158,11 @@ def case_plots(name, recs, summary, out):
     files.append(p.name)
     if name == "poiseuille":
         p = out / "poiseuille-profiles.png"
-        channel_profiles(name, recs, v.poiseuille_series, p, v.U_MAX)
+        channel_profiles(name, recs, poiseuille_series, p, U_MAX)
         files.append(p.name)
     elif name == "couette":
         p = out / "couette-profiles.png"
-        channel_profiles(name, recs, v.couette_series, p, v.V0_COUETTE)
+        channel_profiles(name, recs, couette_series, p, V0_COUETTE)
         files.append(p.name)
     elif name == "taylor-green":
         p = out / "taylor-green-ke.png"
@@ -177,7 +174,7 @@ def case_plots(name, recs, summary, out):
         files += [p1.name, p2.name]
     elif name == "dam-break":
         p = out / "dam-break-front.png"
-        dam_front(recs, v.dam_references(), p)
+        dam_front_figure(recs, dam_references(), p)
         files.append(p.name)
     elif name.startswith("power-law"):
         p = out / f"{name}-profile.png"
@@ -189,12 +186,10 @@ def case_plots(name, recs, summary, out):
 def stability_plots(stability, claims, out):
     """Disorder against time for every stability run (one panel per scene, red = blew up),
     the K = 10 / 100 dam-break fronts, and the viscous dam break's velocity differences."""
-    from . import validation as v
-
     plt = _pyplot()
     out = Path(out)
     files = []
-    scenes = [s for s in v.STABILITY_SCENES if any(r["scene"] == s for r in stability)]
+    scenes = [s for s in STABILITY_SCENES if any(r["scene"] == s for r in stability)]
     fig, axes = plt.subplots(2, len(scenes), figsize=(5 * len(scenes), 7.5), constrained_layout=True, squeeze=False)
     for j, scene in enumerate(scenes):
         for r in (r for r in stability if r["scene"] == scene):
@@ -221,7 +216,7 @@ def stability_plots(stability, claims, out):
         for r in recs:
             r["label"] = f"K = {r['p0_factor']:g}, {r['resolution']} across"
         p = out / "claim-k-dam-front.png"
-        dam_front(recs, v.dam_references(), p, title="dam break front: K = 10 against K = 100")
+        dam_front_figure(recs, dam_references(), p, title="dam break front: K = 10 against K = 100")
         files.append(p.name)
         fig, ax = plt.subplots(figsize=(6.4, 4.8), constrained_layout=True)
         for i, r in enumerate(claims["stress_viscous_dam_break"]):
@@ -232,8 +227,8 @@ def stability_plots(stability, claims, out):
             ax.semilogy(ts, list(d.values()), "o-", color=f"C{i}", label=f"{r['preset']} vs {r.get('compared_with', 'off')}")
         ax.set_xlabel("t (s)")
         ax.set_ylabel("RMS |v − v_off| / RMS |v_off|")
-        ax.set_title(f"viscous dam break (η = {v.VISC_ETA} Pa s): artificial stress against none", fontsize=9)
-        ax.axvline(2.5 / math.sqrt(2 * 9.81 / v.L_DAM), ls=":", color="gray")
+        ax.set_title(f"viscous dam break (η = {VISC_ETA} Pa s): artificial stress against none", fontsize=9)
+        ax.axvline(2.5 / math.sqrt(2 * 9.81 / L_DAM), ls=":", color="gray")
         ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)
         p = out / "claim-stress-velocity.png"

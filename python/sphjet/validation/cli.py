@@ -1,0 +1,170 @@
+"""``sphjet validate`` (and ``python -m sphjet.validation``): argument parsing, the full or
+partial run, ``--update`` (rerun some cases into a previous full run) and ``--report-only``.
+Results go under ``--out``; docs/validation.md is written only into an explicit ``--docs DIR``
+(the repository's scripts/validation_report.sh passes its docs/)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .cases import CASES, case_summary, run_case
+from .claims import run_claims
+from .measures import machine, threads
+from .plots import case_plots, stability_plots
+from .report import write_report
+from .results import load_run, print_table, write_json
+from .stability import STABILITY_SCENES, run_stability
+
+
+def _log(s):
+    print(s, flush=True)
+
+
+def _write_docs(args, out, run) -> None:
+    path = write_report(Path(args.docs), out, run["records"], run["summary"]["cases"], run["stability"], run["claims"], run["summary"]["info"])
+    _log(f"sphjet validate: wrote {path}")
+
+
+def update(args) -> int:
+    """Rerun args.cases and merge them into the full run stored in args.out."""
+    out = Path(args.out)
+    try:
+        run = load_run(out)
+    except (OSError, ValueError) as e:
+        print(f"sphjet validate --update: needs a previous full run in --out {out} ({e})", file=sys.stderr)
+        return 2
+    if run["stability"] is None or run["claims"] is None:
+        print(f"sphjet validate --update: --out {out} holds no full run (stability.json or claims.json missing)", file=sys.stderr)
+        return 2
+    # `stability:SCENE` reruns that scene's rows of the stability matrix.
+    stab_scenes = [c.split(":", 1)[1] for c in args.cases if c.startswith("stability:")]
+    cases = [c for c in args.cases if not c.startswith("stability:")]
+    bad = [c for c in cases if c not in CASES] + [s for s in stab_scenes if s not in STABILITY_SCENES]
+    if not args.cases or args.quick or bad:
+        print(
+            "sphjet validate --update: name the CASEs to rerun (full ladders; --quick is not allowed), "
+            f"or stability:SCENE with SCENE one of {', '.join(STABILITY_SCENES)}" + (f"; unknown: {', '.join(bad)}" if bad else ""),
+            file=sys.stderr,
+        )
+        return 2
+    t_start = time.perf_counter()
+    info, plots = run["summary"]["info"], run["summary"].get("plots", {})
+    _log(f"sphjet validate --update: {', '.join(args.cases)}; {machine()['cpu']}, {threads()} threads")
+    new = []
+    for name in cases:
+        _log(f"{name}:")
+        new += run_case(name, quick=False, log=_log)
+    if stab_scenes:
+        _log("stability matrix:")
+        rerun = run_stability(log=_log, scenes=stab_scenes)
+        stability = [r for r in run["stability"] if r["scene"] not in stab_scenes] + rerun
+        stability.sort(key=lambda r: STABILITY_SCENES.index(r["scene"]))
+        write_json(out / "stability.json", stability)
+        run["stability"] = stability
+        plots["stability"] = stability_plots(stability, run["claims"], out)
+    records = [r for r in run["records"] if r["case"] not in cases] + new
+    order = {n: i for i, n in enumerate(CASES)}
+    records.sort(key=lambda r: order.get(r["case"], len(order)))
+    write_json(out / "results.json", records)
+    summaries = {}
+    for name in dict.fromkeys(r["case"] for r in records):
+        recs = [r for r in records if r["case"] == name]
+        summaries[name] = case_summary(name, recs)
+        if name in cases:
+            plots[name] = case_plots(name, recs, summaries[name], out)
+    # A rerun of the same cases replaces the earlier note: only the latest numbers are shown.
+    updated = [u for u in info.get("updated", []) if u["cases"] != list(args.cases)]
+    updated.append({"cases": list(args.cases), "wall_seconds": time.perf_counter() - t_start, "date": time.strftime("%Y-%m-%d")})
+    info["updated"] = updated
+    run["records"], run["summary"] = records, {"info": info, "cases": summaries, "plots": plots}
+    write_json(out / "summary.json", run["summary"])
+    print_table(records, summaries)
+    if args.docs:
+        _write_docs(args, out, run)
+    return 0
+
+
+def report_only(args) -> int:
+    """Write --docs from the run already in --out; nothing is rerun."""
+    out = Path(args.out)
+    try:
+        run = load_run(out)
+    except (OSError, ValueError) as e:
+        print(f"sphjet validate --report-only: needs a run in --out {out} ({e})", file=sys.stderr)
+        return 2
+    _write_docs(args, out, run)
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="sphjet validate", description="Speed against error on analytic and experimental cases; stability on hard cases.")
+    ap.add_argument("cases", nargs="*", metavar="CASE", help=f"cases to run (default: all): {', '.join(CASES)}")
+    ap.add_argument("--quick", action="store_true", help="the two coarsest resolutions of each ladder")
+    ap.add_argument("--stability", action="store_true", help="run the stability matrix and the two paper claims (part of the full run)")
+    ap.add_argument("--out", default="out/validation", help="output folder (default out/validation)")
+    ap.add_argument("--docs", metavar="DIR", default=None, help="also write DIR/validation.md and its figures in DIR/validation/ (default: write nothing outside --out)")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--update",
+        action="store_true",
+        help="rerun only the named CASEs (or stability:SCENE) and merge them into the previous full run in --out (its other "
+        "cases, stability and claims are kept)",
+    )
+    mode.add_argument("--report-only", action="store_true", help="run nothing: write --docs from the results already in --out")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    if args.report_only and not args.docs:
+        print("sphjet validate --report-only: needs --docs DIR (where validation.md goes)", file=sys.stderr)
+        return 2
+    if args.update:
+        return update(args)
+    if args.report_only:
+        return report_only(args)
+    unknown = [c for c in args.cases if c not in CASES]
+    if unknown:
+        print(f"sphjet validate: unknown case {', '.join(unknown)}; expected one of {', '.join(CASES)}", file=sys.stderr)
+        return 2
+    # No CASE and no flag: the full report (every case, the stability section, the claims).
+    # `--stability` alone: only the stability section; with CASEs or --quick: added to them.
+    full = not args.cases and not args.quick and not args.stability
+    stability_only = args.stability and not args.cases and not args.quick
+    names = [] if stability_only else (args.cases or list(CASES))
+    do_stability = args.stability or full
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    info = {"command": "sphjet validate " + " ".join(argv if argv is not None else sys.argv[1:]), "machine": machine()}
+    _log(f"sphjet validate: {info['machine']['cpu']}, {info['machine']['cores']} cores, {threads()} threads")
+    records, summaries = [], {}
+    for name in names:
+        _log(f"{name}:")
+        recs = run_case(name, quick=args.quick, log=_log)
+        records += recs
+        summaries[name] = case_summary(name, recs)
+        write_json(out / "results.json", records)
+    write_json(out / "results.json", records)
+    plots = {name: case_plots(name, [r for r in records if r["case"] == name], summaries[name], out) for name in summaries}
+    stability = claims = None
+    if do_stability:
+        _log("stability matrix:")
+        stability = run_stability(quick=args.quick, log=_log)
+        write_json(out / "stability.json", stability)
+        if not args.quick:
+            claims = run_claims(out / "runs", log=_log)
+            write_json(out / "claims.json", claims)
+        plots["stability"] = stability_plots(stability, claims, out)
+    info["total_wall_seconds"] = time.perf_counter() - t_start
+    summary = {"info": info, "cases": summaries, "plots": plots}
+    write_json(out / "summary.json", summary)
+    if records:
+        print_table(records, summaries)
+    _log(f"sphjet validate: wrote {out / 'results.json'} ({len(records)} runs) in {info['total_wall_seconds']:.0f} s")
+    if args.docs:
+        _write_docs(args, out, {"records": records, "summary": summary, "stability": stability, "claims": claims})
+    return 0

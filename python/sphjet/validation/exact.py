@@ -1,0 +1,121 @@
+"""The analytic side of the validation cases: their constants (geometry, fluid, sample
+times) and exact solutions. No engine here: the case runners (``cases``), the figures and
+the report all take their references from this module."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+# --------------------------------------------------------------------------------------
+# Channel flows: Poiseuille and Couette (Morris et al. 1997)
+# --------------------------------------------------------------------------------------
+
+GRAVITY = 9.81  # |g| of the built-in scenes (m/s²)
+RHO_WATER = 1000.0  # ρ0 of the built-in scenes (kg/m³)
+L_CH = 1e-3  # channel width (m)
+NU = 1e-6  # kinematic viscosity (m²/s)
+F_BODY = 1e-4  # body force (m/s²)
+U_MAX = F_BODY * L_CH**2 / (8 * NU)  # 1.25e-5 m/s
+V0_COUETTE = 1.25e-5
+CHANNEL_TIMES = [0.0225, 0.045, 0.1125, 0.225]
+T_STEADY = 1.0  # the transient left at t = 1 s is 5e-5 u_max (Poiseuille), 3e-5 V0 (Couette)
+
+
+def poiseuille_series(y, t, n_terms=200):
+    """Morris et al. (1997) transient Poiseuille solution u(y, t) for walls at 0 and L."""
+    y = np.asarray(y, float)
+    u = F_BODY / (2 * NU) * y * (L_CH - y)
+    k = 2 * np.arange(n_terms)[:, None] + 1
+    u = u - np.sum(
+        4 * F_BODY * L_CH**2 / (NU * np.pi**3 * k**3) * np.sin(k * np.pi * y[None, :] / L_CH) * np.exp(-(k**2) * np.pi**2 * NU * t / L_CH**2),
+        axis=0,
+    )
+    return u
+
+
+def couette_series(y, t, n_terms=400):
+    """Transient Couette solution, bottom plate fixed at 0, top plate at L moving at V0."""
+    y = np.asarray(y, float)
+    n = np.arange(1, n_terms + 1)[:, None]
+    u = V0_COUETTE * y / L_CH + np.sum(
+        2 * V0_COUETTE * (-1.0) ** n / (n * np.pi) * np.sin(n * np.pi * y[None, :] / L_CH) * np.exp(-NU * n**2 * np.pi**2 * t / L_CH**2),
+        axis=0,
+    )
+    return u
+
+
+def steady_residual(exact, u_scale, t=T_STEADY, m=201):
+    """Largest |u(y, t) − u(y, ∞)| / u_scale of a series: how far from steady "steady" is."""
+    y = np.linspace(0.0, L_CH, m)
+    return float(np.max(np.abs(exact(y, t) - exact(y, 1e6))) / u_scale)
+
+
+# --------------------------------------------------------------------------------------
+# Taylor-Green vortex, Re = 100
+# --------------------------------------------------------------------------------------
+
+TG_TIMES = [0.025 * i for i in range(1, 13)] + [0.1 * i for i in range(4, 21)]
+
+
+def tg_exact_velocity(x, t, b, u0=1.0):
+    """The Taylor-Green velocity at positions x (N×2), time t, decay rate b."""
+    e = u0 * math.exp(b * t)
+    k = 2 * np.pi
+    return np.stack([-e * np.cos(k * x[:, 0]) * np.sin(k * x[:, 1]), e * np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])], axis=1)
+
+
+# --------------------------------------------------------------------------------------
+# Hydrostatic tank; dam break (Koshizuka & Oka 1996; Martin & Moyce 1952)
+# --------------------------------------------------------------------------------------
+
+H_TANK = 0.2  # water depth (m)
+HYDRO_TIMES = [0.1, 0.25, 0.5, 0.75, 1.0]
+L_DAM = 0.146  # column width (m); the column is 2 L high
+T_COMPARE = 2.5  # fronts compared for 0 < T ≤ 2.5, T = t sqrt(2g/L)
+
+# --------------------------------------------------------------------------------------
+# Power-law Poiseuille
+# --------------------------------------------------------------------------------------
+
+G_PL = RHO_WATER * F_BODY  # ρ F (Pa/m)
+H_PL = L_CH / 2
+POWER_LAW = {
+    # viscosity_max for n = 0.5 binds only within |y − H| < 3.3e-5 m of the centreline; for
+    # n = 1.5 the largest steady viscosity is 1.2e-3 Pa s (at the walls) and viscosity_min binds
+    # only within 3e-10 m of the centreline. viscosity_max sets the viscous time step.
+    0.5: {"viscosity_min": 1e-5, "viscosity_max": 1e-2},
+    1.5: {"viscosity_min": 1e-5, "viscosity_max": 5e-3},
+}
+PL_TIMES = [0.5, 1.0, 1.5, 2.0]
+
+
+def power_law_consistency(n, u_max=U_MAX):
+    """k such that the analytic centreline speed is u_max."""
+    return G_PL / (u_max * (n + 1) / (n * H_PL ** ((n + 1) / n))) ** n
+
+
+def power_law_exact(y, n, k):
+    """Steady power-law Poiseuille profile u(y), walls at 0 and L, centreline at H = L/2."""
+    return n / (n + 1) * (G_PL / k) ** (1 / n) * (H_PL ** ((n + 1) / n) - np.abs(np.asarray(y) - H_PL) ** ((n + 1) / n))
+
+
+def power_law_clamped(y, n, k, eta_min, eta_max, m=200001):
+    """The steady profile of the clamped model, η = clip(k γ̇^(n−1), η_min, η_max): the shear
+    stress is G |y − H|, γ̇ from inverting τ = η(γ̇) γ̇, u integrated from the wall."""
+    s = np.linspace(0.0, H_PL, m)  # distance from the wall
+    tau = G_PL * (H_PL - s)
+    gpl = (tau / k) ** (1 / n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = np.where(gpl > 0, k * gpl ** (n - 1), np.inf if n < 1 else 0.0)
+    gd = np.where(eta > eta_max, tau / eta_max, np.where(eta < eta_min, tau / eta_min, gpl))
+    u = np.concatenate([[0.0], np.cumsum(0.5 * (gd[1:] + gd[:-1]) * np.diff(s))])
+    dist = np.minimum(np.asarray(y), L_CH - np.asarray(y))
+    return np.interp(dist, s, u)
+
+
+def power_law_wall_viscosity(n, k):
+    """Steady viscosity k γ̇^(n−1) at the walls, where the shear stress is largest (G H)."""
+    rate = (G_PL * H_PL / k) ** (1 / n)
+    return float(k * rate ** (n - 1))

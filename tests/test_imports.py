@@ -1,0 +1,142 @@
+"""The import structure of python/sphjet, read from the source (ast), not by importing it: no
+cycle between sphjet modules (relative and absolute imports alike), the validation subpackage
+layered bottom-up, and imports inside functions only where the allow-list gives a reason."""
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent.parent / "python" / "sphjet"
+
+# (module, function): why that import is deferred.
+DEFERRED = {
+    ("sphjet", "Simulation.write_vtu"): "meshio is loaded only when a VTU is written",
+    ("sphjet.plots", "_pyplot"): "matplotlib is loaded only for figures, and its Agg backend must be chosen before pyplot",
+    ("sphjet.plots", "jet_animation"): "matplotlib's animation writer and meshio (through .io) only for an animation",
+    ("sphjet.cli", "_post_process_jets"): "the sheet analysis and figures only after a run with flux probes",
+    ("sphjet.analysis.jets", "load_run"): "meshio and the XML parser only when a run's frames are read",
+}
+
+# sphjet.validation, bottom up: a module may import only those before it.
+VALIDATION_LAYERS = ["exact", "measures", "references", "results", "cases", "stability", "claims", "plots", "report", "cli", "__main__"]
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def is_package(name: str) -> bool:
+    return MODULES[name].name == "__init__.py"
+
+
+def targets(name: str, node) -> list[str]:
+    """The sphjet modules that an import statement in module ``name`` loads by name."""
+    if isinstance(node, ast.Import):
+        found = []
+        for alias in node.names:
+            parts = alias.name.split(".")
+            prefixes = [".".join(parts[:i]) for i in range(len(parts), 0, -1)]
+            found += [next(p for p in prefixes if p in MODULES)] if any(p in MODULES for p in prefixes) else []
+        return found
+    if node.level:
+        base = name.split(".") if is_package(name) else name.split(".")[:-1]
+        base = base[: len(base) - (node.level - 1)]
+        module = ".".join(base + (node.module.split(".") if node.module else []))
+    else:
+        module = node.module or ""
+    if module not in MODULES:
+        return []
+    # `from package import submodule` loads the submodule; any other name comes from `module`.
+    return [f"{module}.{a.name}" if f"{module}.{a.name}" in MODULES else module for a in node.names]
+
+
+def imports(name: str):
+    """(target module or None, enclosing function's qualname or None, source) of every import
+    statement in a module; the qualname is None at module level and in class bodies."""
+    tree = ast.parse(MODULES[name].read_text())
+    out = []
+
+    def walk(node, scope, in_function):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.Import, ast.ImportFrom)):
+                where = ".".join(scope) if in_function else None
+                out.extend((t, where, ast.unparse(child)) for t in targets(name, child) or [None])
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                walk(child, scope + [child.name], True)
+            elif isinstance(child, ast.ClassDef):
+                walk(child, scope + [child.name], in_function)
+            else:
+                walk(child, scope, in_function)
+
+    walk(tree, [], False)
+    return out
+
+
+GRAPH = {name: sorted({t for t, _, _ in imports(name) if t and t != name}) for name in MODULES}
+
+
+def find_cycle(graph):
+    """One import cycle as a list of modules (first == last), or None."""
+    state = {}
+
+    def visit(node, path):
+        state[node] = "open"
+        for nxt in graph.get(node, []):
+            if state.get(nxt) == "open":
+                return path[path.index(nxt) :] + [nxt]
+            if nxt not in state:
+                cycle = visit(nxt, path + [nxt])
+                if cycle:
+                    return cycle
+        state[node] = "done"
+        return None
+
+    for start in graph:
+        if start not in state:
+            cycle = visit(start, [start])
+            if cycle:
+                return cycle
+    return None
+
+
+def test_the_scan_sees_relative_and_absolute_imports():
+    assert "sphjet.validation.cases" in GRAPH["sphjet.validation.stability"]  # from .cases import ...
+    assert "sphjet" in GRAPH["sphjet.validation.cases"]  # from .. import Simulation
+    assert "sphjet.validation" in GRAPH["sphjet.cli"]  # from .validation import main (a package)
+    assert "sphjet.io" in {t for t, _, _ in imports("sphjet")}  # inside Simulation.write_vtu
+    assert find_cycle({"a": ["b"], "b": ["c"], "c": ["a"]}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": ["b"], "b": [], "c": ["a"]}) is None
+    # A cycle made only by an absolute import is found too.
+    fake = dict(GRAPH, **{"sphjet.validation.exact": ["sphjet.validation.report"]})
+    assert find_cycle(fake) is not None
+
+
+def test_no_import_cycle_between_sphjet_modules():
+    cycle = find_cycle(GRAPH)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def test_validation_is_layered_bottom_up():
+    for i, layer in enumerate(VALIDATION_LAYERS):
+        name = f"sphjet.validation.{layer}"
+        assert name in MODULES, name
+        above = {f"sphjet.validation.{m}" for m in VALIDATION_LAYERS[i:]} | {"sphjet.validation"}
+        bad = [t for t in GRAPH[name] if t in above]
+        assert not bad, f"{name} imports {bad}, which are not below it"
+    assert set(VALIDATION_LAYERS) == {m.rsplit(".", 1)[1] for m in MODULES if m.startswith("sphjet.validation.")}
+
+
+def test_imports_inside_functions_only_where_allowed():
+    found = {}
+    for name in MODULES:
+        for _, scope, text in imports(name):
+            if scope is not None:
+                found.setdefault((name, scope), []).append(text)
+    unexpected = {k: v for k, v in found.items() if k not in DEFERRED}
+    assert not unexpected, f"imports inside functions without a reason in DEFERRED: {unexpected}"
+    stale = set(DEFERRED) - set(found)
+    assert not stale, f"DEFERRED names functions that no longer import anything: {stale}"
+
