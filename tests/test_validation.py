@@ -96,6 +96,8 @@ def test_report_only_needs_docs_and_a_run(tmp_path, capsys):
     assert validation.main(["--report-only", "--out", str(tmp_path), "--docs", str(tmp_path / "docs")]) == 2
     assert "results.json" in capsys.readouterr().err
     assert not (tmp_path / "docs").exists()
+    assert validation.main(["hydrostatic", "--update", "--out", str(tmp_path)]) == 2
+    assert "--update: needs a previous full run in --out" in capsys.readouterr().err
 
 
 def test_packaged_reference_data_keeps_its_sources(monkeypatch):

@@ -28,13 +28,20 @@ def _write_docs(args, out, run) -> None:
     _log(f"sphjet validate: wrote {path}")
 
 
+def _previous_run(out: Path, flag: str, what: str):
+    """The run stored in out, or None after a one-line error naming --out."""
+    try:
+        return load_run(out)
+    except (OSError, ValueError) as e:
+        print(f"sphjet validate {flag}: needs {what} in --out {out} ({e})", file=sys.stderr)
+        return None
+
+
 def update(args) -> int:
     """Rerun args.cases and merge them into the full run stored in args.out."""
     out = Path(args.out)
-    try:
-        run = load_run(out)
-    except (OSError, ValueError) as e:
-        print(f"sphjet validate --update: needs a previous full run in --out {out} ({e})", file=sys.stderr)
+    run = _previous_run(out, "--update", "a previous full run")
+    if run is None:
         return 2
     if run["stability"] is None or run["claims"] is None:
         print(f"sphjet validate --update: --out {out} holds no full run (stability.json or claims.json missing)", file=sys.stderr)
@@ -90,10 +97,8 @@ def update(args) -> int:
 def report_only(args) -> int:
     """Write --docs from the run already in --out; nothing is rerun."""
     out = Path(args.out)
-    try:
-        run = load_run(out)
-    except (OSError, ValueError) as e:
-        print(f"sphjet validate --report-only: needs a run in --out {out} ({e})", file=sys.stderr)
+    run = _previous_run(out, "--report-only", "a run")
+    if run is None:
         return 2
     _write_docs(args, out, run)
     return 0
