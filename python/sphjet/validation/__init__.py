@@ -4,7 +4,7 @@ cases, and stability on hard cases.
     sphjet validate [CASE...] [--quick] [--stability] [--out DIR] [--docs DIR]
                     [--update | --report-only]
 
-Modules, bottom up (each imports only those above it in this list):
+Modules, bottom up (each imports only modules listed before it; tests/test_imports.py checks):
 
 - ``exact``: the cases' constants and exact solutions;
 - ``measures``: machine, wall clock, settings, records, error norms, convergence order, disorder;
