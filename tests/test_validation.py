@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from sphjet import validation
-from sphjet.validation import references
+from sphjet.validation import cli, references
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -211,3 +211,18 @@ def test_reference_solutions():
     for n in (0.5, 1.5):
         k = validation.power_law_consistency(n)
         assert validation.power_law_exact(np.array([5e-4]), n, k)[0] == pytest.approx(validation.U_MAX, rel=1e-12)
+
+
+def test_strict_turns_a_missed_bound_into_exit_status_1(quick, capsys):
+    """Without --strict a missed bound is reported and the status is 0; with it, 1, naming the case."""
+    _, _, summary, _ = quick
+    summaries = summary["cases"]
+    missed = sorted(n for n, s in summaries.items() if not s["bound_met_at_finest"])
+    met = {n: s for n, s in summaries.items() if s["bound_met_at_finest"]}
+    assert missed, "the quick run meets every bound; this test needs one it misses (the dam-break front)"
+    args = cli.parser().parse_args(["--quick", "--strict"])
+    assert cli._status(args, summaries) == 1
+    assert ", ".join(missed) in capsys.readouterr().err
+    assert cli._status(args, met) == 0
+    assert cli._status(cli.parser().parse_args(["--quick"]), summaries) == 0
+    assert "Exit status" in cli.parser().format_help()

@@ -91,7 +91,7 @@ def update(args) -> int:
     print_table(records, summaries)
     if args.docs:
         _write_docs(args, out, run)
-    return 0
+    return _status(args, {name: summaries[name] for name in cases if name in summaries})
 
 
 def report_only(args) -> int:
@@ -105,12 +105,19 @@ def report_only(args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="sphjet validate", description="Speed against error on analytic and experimental cases; stability on hard cases.")
+    ap = argparse.ArgumentParser(
+        prog="sphjet validate",
+        description="Speed against error on analytic and experimental cases; stability on hard cases.",
+        epilog="Exit status: 0 when every run finished (a bound that is not met is reported as 'NOT met' and is "
+        "still 0, since some bounds are known not to be met; see docs/validation.md); 1 with --strict when a case "
+        "misses its bound at its finest resolution; 2 for a usage error.",
+    )
     ap.add_argument("cases", nargs="*", metavar="CASE", help=f"cases to run (default: all): {', '.join(CASES)}")
     ap.add_argument("--quick", action="store_true", help="the two coarsest resolutions of each ladder")
     ap.add_argument("--stability", action="store_true", help="run the stability matrix and the two paper claims (part of the full run)")
     ap.add_argument("--out", default="out/validation", help="output folder (default out/validation)")
     ap.add_argument("--docs", metavar="DIR", default=None, help="also write DIR/validation.md and its figures in DIR/validation/ (default: write nothing outside --out)")
+    ap.add_argument("--strict", action="store_true", help="exit with status 1 when a case misses its bound at its finest resolution")
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument(
         "--update",
@@ -172,4 +179,13 @@ def main(argv: list[str] | None = None) -> int:
     _log(f"sphjet validate: wrote {out / 'results.json'} ({len(records)} runs) in {info['total_wall_seconds']:.0f} s")
     if args.docs:
         _write_docs(args, out, {"records": records, "summary": summary, "stability": stability, "claims": claims})
+    return _status(args, summaries)
+
+
+def _status(args, summaries) -> int:
+    """0, or 1 under --strict when a case missed its bound at its finest resolution (named on stderr)."""
+    missed = [name for name, s in summaries.items() if not s["bound_met_at_finest"]]
+    if args.strict and missed:
+        print(f"sphjet validate: bound NOT met at the finest resolution: {', '.join(missed)} (--strict)", file=sys.stderr)
+        return 1
     return 0
