@@ -217,7 +217,7 @@ def test_strict_turns_a_missed_bound_into_exit_status_1(quick, capsys):
     """Without --strict a missed bound is reported and the status is 0; with it, 1, naming the case."""
     _, _, summary, _ = quick
     summaries = summary["cases"]
-    missed = sorted(n for n, s in summaries.items() if not s["bound_met_at_finest"])
+    missed = [n for n, s in summaries.items() if not s["bound_met_at_finest"]]
     met = {n: s for n, s in summaries.items() if s["bound_met_at_finest"]}
     assert missed, "the quick run meets every bound; this test needs one it misses (the dam-break front)"
     args = cli.parser().parse_args(["--quick", "--strict"])
