@@ -16,13 +16,12 @@
 //! ```
 //!
 //! The header holds the dimension, the particle count, the sphjet version that wrote it, the
-//! scene as TOML and an `extra` object owned by the caller (the CLI keeps its output state
-//! there). A file of another format version, a truncated or corrupted file, or one whose
-//! sections do not match is refused with a message that says which.
+//! scene as TOML and an `extra` object owned by the caller (the run driver, `run`, keeps
+//! its output state there). A file of another format version, a truncated or corrupted
+//! file, or one whose sections do not match is refused with a message that says which.
 
 use crate::error::{Error, Result};
 use crate::grid::Vector;
-use crate::io::Output;
 use crate::model::Model;
 use crate::particles::Particles;
 use crate::scene::Scene;
@@ -30,7 +29,7 @@ use crate::sim::Simulation;
 use crate::sources::{Crossing, Sources};
 use crate::AnySimulation;
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 pub const MAGIC: &[u8; 8] = b"SPHJETCK";
 /// Bump whenever the layout or the meaning of a section changes.
@@ -394,81 +393,4 @@ pub fn load_as<const D: usize>(path: &Path) -> Result<(Simulation<D>, serde_json
         return Err(rd.corrupt(format!("dimension {} in the header, expected {D}", header["dim"])));
     }
     Ok((restore::<D>(&header, &mut rd)?, header["extra"].clone()))
-}
-
-/// Checkpoint bookkeeping of one run writing into an output folder.
-pub(crate) struct Checkpoints {
-    path: PathBuf,
-    every: f64,
-    next: f64,
-    /// Step count of the newest checkpoint on disk (the replay origin after a fault).
-    saved_at: Option<u64>,
-}
-
-impl Checkpoints {
-    /// Checkpoints of `sim` in `output`'s folder every `every` simulated seconds (0: none until
-    /// asked); `saved_at` is the step of a checkpoint already there (a resumed run).
-    pub(crate) fn new<const D: usize>(sim: &Simulation<D>, output: &Output, every: f64, saved_at: Option<u64>) -> Self {
-        Checkpoints {
-            path: output.dir.join(FILE_NAME),
-            every,
-            next: if every > 0.0 { (sim.time / every).floor() * every + every } else { f64::INFINITY },
-            saved_at,
-        }
-    }
-
-    /// Save unless the newest checkpoint already holds this step.
-    pub(crate) fn save_final<const D: usize>(&mut self, sim: &Simulation<D>, output: &Output) -> Result<()> {
-        if self.saved_at == Some(sim.n_steps) {
-            return Ok(());
-        }
-        self.save(sim, output)
-    }
-
-    pub(crate) fn save<const D: usize>(&mut self, sim: &Simulation<D>, output: &Output) -> Result<()> {
-        save(sim, &self.path, &serde_json::json!({ "output": output.state() }))?;
-        self.saved_at = Some(sim.n_steps);
-        Ok(())
-    }
-
-    pub(crate) fn due<const D: usize>(&mut self, sim: &Simulation<D>) -> bool {
-        if self.every <= 0.0 || sim.time < self.next * (1.0 - 1e-9) {
-            return false;
-        }
-        while self.next <= sim.time * (1.0 + 1e-9) {
-            self.next += self.every;
-        }
-        true
-    }
-
-    /// After a fault at the step after `good_steps`: rebuild that last good state by replaying
-    /// from the newest checkpoint (or the scene's start) and save it. Determinism makes the
-    /// replay reproduce the run exactly; its cost is at most one checkpoint interval.
-    pub(crate) fn save_last_good<const D: usize>(
-        &mut self,
-        failed: &Simulation<D>,
-        good_steps: u64,
-        output: &Output,
-    ) -> Result<()> {
-        let mut sim = match self.saved_at {
-            Some(at) if at == good_steps => return Ok(()),
-            Some(at) if at < good_steps => load_as::<D>(&self.path)?.0,
-            _ => Simulation::<D>::new(failed.scene.clone())?,
-        };
-        crate::cli::say(format_args!(
-            "sphjet: replaying steps {} to {good_steps} to checkpoint the last good state",
-            sim.n_steps
-        ));
-        let t_end = failed.scene.time.t_end;
-        while sim.n_steps < good_steps {
-            sim.step_to(t_end)?;
-        }
-        self.save(&sim, output)?;
-        crate::cli::say(format_args!(
-            "sphjet: checkpoint of step {good_steps} (t = {:.6e} s) in {}",
-            sim.time,
-            self.path.display()
-        ));
-        Ok(())
-    }
 }

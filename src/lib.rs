@@ -18,6 +18,7 @@ pub mod model;
 pub mod pairs;
 pub mod particles;
 pub mod physics;
+pub mod run;
 pub mod scene;
 pub mod sim;
 pub mod sources;

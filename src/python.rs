@@ -1,16 +1,15 @@
 //! Python bindings (`sphjet._core`): the `Simulation` class, scene listing and the CLI entry.
 //! Every engine error becomes an ordinary Python exception; nothing panics across the boundary.
 
-use crate::checkpoint::Checkpoints;
 use crate::error::Error;
-use crate::io::Output;
+use crate::run::{Control, Folder, Outcome, RunOptions};
 use crate::scene::{builtin_scenes, Scene};
 use crate::{with_sim, AnySimulation};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 use std::time::{Duration, Instant};
 
 pyo3::create_exception!(
@@ -86,6 +85,28 @@ fn vectors<const D: usize>(py: Python<'_>, v: &[crate::grid::Vector<D>]) -> Py<P
     Array2::from_shape_vec((v.len(), D), flat).expect("shape").into_pyarray(py).unbind()
 }
 
+/// How `Simulation.run` reports progress.
+enum Progress {
+    Off,
+    /// A line on stderr, rewritten in place.
+    Line,
+    /// A Python callable `f(time, t_end)`.
+    Call(Py<PyAny>),
+}
+
+impl Progress {
+    fn report(&self, py: Python<'_>, time: f64, t_end: f64, done: bool) -> PyResult<()> {
+        match self {
+            Progress::Off => {}
+            Progress::Line => eprint!("\rsphjet: t = {time:.4e} / {t_end:.4e} s{}", if done { "\n" } else { "" }),
+            Progress::Call(f) => {
+                f.call1(py, (time, t_end))?;
+            }
+        }
+        Ok(())
+    }
+}
+
 #[pymethods]
 impl PySimulation {
     /// Simulation(scene=None, overrides=None, *, toml=None): `scene` is a built-in name or a
@@ -144,12 +165,13 @@ impl PySimulation {
         Ok(())
     }
 
-    /// Run to `t_end` (default: the scene's) or for `max_steps`, writing frames under `out`
-    /// if given. `progress`: True for a line on stderr, or a callable `f(time, t_end)`.
-    /// With `out`, `out/checkpoint.sphjet` is written every `checkpoint_every` simulated seconds
-    /// (default: at every frame; 0: only at the end), on Ctrl-C, and for the last good state
-    /// when the run blows up. Ctrl-C stops at a step boundary with KeyboardInterrupt; the state
-    /// stays consistent.
+    /// Run to `t_end` (default: the scene's) or for `max_steps`. `progress`: True for a line
+    /// on stderr, or a callable `f(time, t_end)`. With `out`, the run writes the folder that
+    /// `sphjet run` writes (frames, run.pvd, scene.toml, summary.json, crossings.npy, and
+    /// `out/checkpoint.sphjet` every `checkpoint_every` simulated seconds: default at every
+    /// frame, 0 only at the end), through the same driver (`run::drive`). Ctrl-C stops at a
+    /// step boundary with KeyboardInterrupt, the state consistent; with `out`, after the
+    /// closing frame, the checkpoint and the summary are written.
     #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None, checkpoint_every=None))]
     fn run(
         &mut self,
@@ -157,7 +179,7 @@ impl PySimulation {
         t_end: Option<f64>,
         max_steps: Option<u64>,
         out: Option<std::path::PathBuf>,
-        progress: Option<Bound<'_, PyAny>>,
+        progress: Option<Py<PyAny>>,
         checkpoint_every: Option<f64>,
     ) -> PyResult<()> {
         let t_end = t_end.unwrap_or(self.inner.scene().time.t_end);
@@ -169,78 +191,72 @@ impl PySimulation {
                 return Err(PyValueError::new_err(format!("checkpoint_every: expected a time >= 0 s, got {c}")));
             }
         }
-        let mut output = match &out {
-            Some(dir) => Some(Output::create(dir, self.inner.scene().output_interval()).map_err(to_py)?),
+        let progress = match progress {
+            Some(p) if p.bind(py).is_callable() => Progress::Call(p),
+            Some(p) if p.bind(py).is_truthy()? => Progress::Line,
+            _ => Progress::Off,
+        };
+        let opts = RunOptions {
+            t_end,
+            max_steps,
+            threads: rayon::current_num_threads(),
+            checkpoint_every,
+            progress_bar: false,
+        };
+        let mut folder = match &out {
+            Some(dir) => {
+                // The scene copy carries this run's end time, so it repeats this run.
+                let mut scene = self.inner.scene().clone();
+                scene.time.t_end = t_end;
+                Some(py.detach(|| Folder::create(dir, &scene)).map_err(to_py)?)
+            }
             None => None,
         };
-        let mut ckpt = output.as_ref().map(|o| {
-            let every = checkpoint_every.unwrap_or(o.interval);
-            with_sim!(&self.inner, s => Checkpoints::new(s, o, every, None))
-        });
-        let start_steps = with_sim!(&self.inner, s => s.n_steps);
-        let mut good_steps = start_steps;
-        let mut last_report = Instant::now();
-        loop {
-            let inner = &mut self.inner;
-            let (out_ref, ck_ref, good) = (&mut output, &mut ckpt, &mut good_steps);
-            let done = py.detach(|| -> crate::Result<bool> {
-                with_sim!(inner, s => {
-                    let r = (|| {
-                        if let Some(o) = out_ref.as_mut() {
-                            o.maybe_write(s, s.n_steps == start_steps)?;
-                        }
-                        let t0 = Instant::now();
-                        loop {
-                            let steps_done = s.n_steps - start_steps;
-                            if s.time >= t_end * (1.0 - 1e-12) || max_steps.is_some_and(|m| steps_done >= m) {
-                                if let (Some(o), Some(c)) = (out_ref.as_mut(), ck_ref.as_mut()) {
-                                    c.save_final(s, o)?;
-                                    o.maybe_write(s, true)?;
-                                }
-                                return Ok(true);
-                            }
-                            s.step_to(t_end)?;
-                            *good = s.n_steps;
-                            if let (Some(o), Some(c)) = (out_ref.as_mut(), ck_ref.as_mut()) {
-                                o.maybe_write(s, false)?;
-                                if c.due(s) {
-                                    c.save(s, o)?;
-                                }
-                            }
-                            if t0.elapsed() > Duration::from_millis(100) {
-                                return Ok(false);
-                            }
-                        }
-                    })();
-                    if let (Err(Error::Numerical { .. }), Some(o), Some(c)) = (&r, out_ref.as_ref(), ck_ref.as_mut()) {
-                        let _ = c.save_last_good(s, *good, o);
-                    }
-                    r
-                })
+        // The driver steps with the GIL released; between steps, at most every 100 ms, the
+        // callback takes the GIL back briefly to let Python handle signals (Ctrl-C) and to
+        // report progress (every 500 ms). A Python exception there stops the run at that step
+        // boundary and is raised once the driver has closed the folder.
+        let mut raised: Option<PyErr> = None;
+        let (mut polled, mut reported) = (Instant::now(), Instant::now());
+        let mut between = |time: f64| {
+            if polled.elapsed() < Duration::from_millis(100) {
+                return Control::Continue;
+            }
+            polled = Instant::now();
+            let r = Python::attach(|py| {
+                py.check_signals()?;
+                if reported.elapsed() > Duration::from_millis(500) {
+                    reported = Instant::now();
+                    progress.report(py, time, t_end, false)?;
+                }
+                Ok::<(), PyErr>(())
             });
-            let done = done.map_err(to_py)?;
-            if let Err(e) = py.check_signals() {
-                if let (Some(o), Some(c)) = (output.as_ref(), ckpt.as_mut()) {
-                    let inner = &self.inner;
-                    py.detach(|| with_sim!(inner, s => c.save_final(s, o))).map_err(to_py)?;
-                }
-                return Err(e);
-            }
-            if let Some(p) = &progress {
-                if done || last_report.elapsed() > Duration::from_millis(500) {
-                    last_report = Instant::now();
-                    let time = with_sim!(&self.inner, s => s.time);
-                    if p.is_callable() {
-                        p.call1((time, t_end))?;
-                    } else if p.is_truthy()? {
-                        eprint!("\rsphjet: t = {time:.4e} / {t_end:.4e} s{}", if done { "\n" } else { "" });
-                    }
+            match r {
+                Ok(()) => Control::Continue,
+                Err(e) => {
+                    raised = Some(e);
+                    Control::Stop
                 }
             }
-            if done {
-                return Ok(());
-            }
+        };
+        let inner = &mut self.inner;
+        let outcome = py
+            .detach(|| with_sim!(inner, s => crate::run::drive(s, folder.as_mut(), &opts, &mut between)))
+            .map_err(to_py)?;
+        if let Some(e) = raised {
+            return Err(e);
         }
+        if outcome == Outcome::Stopped {
+            return Err(PyKeyboardInterrupt::new_err("interrupted"));
+        }
+        progress.report(py, self.time(), t_end, true)
+    }
+
+    /// Write the particles to `path` as a VTU file (atomically), the same file as a frame of
+    /// `run(out=...)`: velocity, density, pressure, mass, kind, id, origin, flags.
+    fn write_vtu(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        let inner = &self.inner;
+        py.detach(|| with_sim!(inner, s => crate::io::write_vtu(&path, s))).map_err(to_py)
     }
 
     #[getter]
@@ -318,7 +334,7 @@ impl PySimulation {
     fn mass(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
         with_sim!(&self.inner, s => s.particles.m.clone().into_pyarray(py).unbind())
     }
-    /// 0 = fluid, 1 = wall.
+    /// 0 = fluid, 1 = wall, 2 = nozzle buffer (not yet released).
     #[getter]
     fn kind(&self, py: Python<'_>) -> Py<PyArray1<u8>> {
         with_sim!(&self.inner, s => s.particles.kind.clone().into_pyarray(py).unbind())
@@ -364,29 +380,14 @@ impl PySimulation {
     fn scene_toml(&self) -> String {
         self.inner.scene().to_toml()
     }
-    /// Kinetic energy, momentum, max |ρ/ρ0 − 1|, particle counts, time, step, Δt.
-    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Kinetic energy, momentum, max |ρ/ρ0 − 1|, particle counts, time, step, Δt and the mass
+    /// balance: `Diagnostics` through serde, its `mass_balance` flattened (`mass_initial`,
+    /// `mass_in`, `mass_out`, `particles_initial`, `particles_in`, `particles_out`).
+    /// Non-finite values come out as None, as they do in summary.json.
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let dg = with_sim!(&self.inner, s => s.diagnostics());
-        let d = PyDict::new(py);
-        d.set_item("time", dg.time)?;
-        d.set_item("n_steps", dg.n_steps)?;
-        d.set_item("dt", dg.dt)?;
-        d.set_item("n_fluid", dg.n_fluid)?;
-        d.set_item("n_wall", dg.n_wall)?;
-        d.set_item("kinetic_energy", dg.kinetic_energy)?;
-        d.set_item("momentum", PyList::new(py, dg.momentum)?)?;
-        d.set_item("max_density_deviation", dg.max_density_deviation)?;
-        d.set_item("max_speed", dg.max_speed)?;
-        d.set_item("n_inlet", dg.n_inlet)?;
-        d.set_item("mass_held", dg.mass_held)?;
-        let b = &dg.mass_balance;
-        d.set_item("mass_initial", b.initial)?;
-        d.set_item("mass_in", b.mass_in)?;
-        d.set_item("mass_out", b.mass_out)?;
-        d.set_item("particles_initial", b.particles_initial)?;
-        d.set_item("particles_in", b.particles_in)?;
-        d.set_item("particles_out", b.particles_out)?;
-        Ok(d)
+        let text = serde_json::to_string(&flat_diagnostics(&dg)).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        py.import("json")?.call_method1("loads", (text,))
     }
     /// Outward probe crossings so far, one row each: time, radius, x, y, z, vx, vy, vz, mass, origin.
     fn crossings(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
@@ -417,6 +418,20 @@ impl PySimulation {
             s.scene.name, s.scene.dim, s.n_particles(), s.time, s.n_steps
         ))
     }
+}
+
+/// `Diagnostics` as JSON with `mass_balance` flattened into the top level, its `initial`
+/// named `mass_initial` (the keys `Simulation.diagnostics()` has always had).
+fn flat_diagnostics(dg: &crate::Diagnostics) -> serde_json::Value {
+    let mut v = serde_json::to_value(dg).unwrap_or_default();
+    if let Some(obj) = v.as_object_mut() {
+        if let Some(serde_json::Value::Object(balance)) = obj.remove("mass_balance") {
+            for (k, x) in balance {
+                obj.insert(if k == "initial" { "mass_initial".into() } else { k }, x);
+            }
+        }
+    }
+    v
 }
 
 /// Names of the built-in scenes.
@@ -460,5 +475,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
     m.add_function(wrap_pyfunction!(last_output_dir, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Defined once in Rust; python/sphjet/analysis/jets.py reads them from here.
+    m.add("CROSSING_COLUMNS", PyTuple::new(m.py(), crate::io::CROSSING_COLUMNS)?)?;
+    m.add("POST_IMPINGEMENT", crate::particles::POST_IMPINGEMENT)?;
     Ok(())
 }

@@ -10,7 +10,9 @@ The engine is Rust (``sphjet._core``); this package adds case set-up helpers and
 
 from __future__ import annotations
 
+import sys
 from os import PathLike
+from typing import Any, Callable
 
 from . import _core
 from ._core import SimulationError, scene_descriptions, scenes, show_scene
@@ -42,8 +44,36 @@ class Simulation(_core.Simulation):
         """Continue a run from a checkpoint written by ``save`` or by ``sphjet run`` (bit-identically)."""
         return cls(checkpoint=str(path))
 
-    def write_vtu(self, path: str | PathLike) -> None:
-        """Write the current particles to a VTU file through meshio (atomically)."""
-        from .io import write_vtu
+    def run(
+        self,
+        t_end: float | None = None,
+        max_steps: int | None = None,
+        out: str | PathLike | None = None,
+        progress: bool | Callable[[float, float], Any] | None = None,
+        checkpoint_every: float | None = None,
+    ) -> None:
+        """Run to ``t_end`` (default: the scene's) or for ``max_steps`` steps.
 
-        write_vtu(self, path)
+        With ``out``, write the folder ``sphjet run`` writes, post-processing included
+        (``sphjet.cli.post_process``); see ``sphjet._core.Simulation.run``.
+        """
+        try:
+            super().run(t_end, max_steps, out, progress, checkpoint_every)
+        except BaseException:
+            # As the console script does after a stopped or failed run: the folder is complete.
+            if out is not None:
+                _post_process_quietly(out)
+            raise
+        if out is not None:
+            from .cli import post_process
+
+            post_process(out)
+
+
+def _post_process_quietly(out: str | PathLike) -> None:
+    from .cli import post_process
+
+    try:
+        post_process(out)
+    except Exception as e:  # the run's own error is the one to raise
+        print(f"sphjet: post-processing failed: {type(e).__name__}: {e}", file=sys.stderr)

@@ -7,6 +7,10 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+#: Columns of ``crossings.npy`` and of ``Simulation.crossings()``.
+CROSSING_COLUMNS: tuple[str, ...]
+#: Bit of ``flags`` set on fluid that has passed the impingement point.
+POST_IMPINGEMENT: int
 
 class SimulationError(RuntimeError):
     """The simulation produced a state it cannot continue from (names step, time, particle)."""
@@ -30,6 +34,7 @@ class Simulation:
         progress: bool | Callable[[float, float], Any] | None = None,
         checkpoint_every: float | None = None,
     ) -> None: ...
+    def write_vtu(self, path: str | PathLike[str]) -> None: ...
     @property
     def time(self) -> float: ...
     @property

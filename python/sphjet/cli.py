@@ -1,7 +1,8 @@
 """The ``sphjet`` console script: the Rust command-line runner (``sphjet._core.cli_main``),
-followed, for runs with flux probes (the impinging jets), by the sheet diagnostics
-(``summary.json`` gains a ``jets`` section), the two views as ``views.png`` and their
-animation over the run's frames as ``views.gif``."""
+then ``post_process`` on the run's folder: for runs with flux probes (the impinging jets),
+the sheet diagnostics (``summary.json`` gains a ``jets`` section), the two views as
+``views.png`` and their animation over the run's frames as ``views.gif``.
+``Simulation.run(out=...)`` calls the same ``post_process``, so both leave the same folder."""
 
 from __future__ import annotations
 
@@ -40,6 +41,13 @@ def _post_process_jets(out_dir: Path) -> None:
     )
 
 
+def post_process(out_dir: str | os.PathLike) -> None:
+    """The post-processing of a run's folder: the jets diagnostics when it has probe crossings."""
+    out_dir = Path(out_dir)
+    if (out_dir / "crossings.npy").exists():
+        _post_process_jets(out_dir)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else list(argv)
     if args[:1] == ["validate"]:
@@ -50,9 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     code = _core.cli_main(["sphjet", *args])
     if args[:1] == ["run"]:
         out = _core.last_output_dir()
-        if out is not None and (Path(out) / "crossings.npy").exists():
+        if out is not None:
             try:
-                _post_process_jets(Path(out))
+                post_process(out)
             except Exception as e:  # a diagnostic failure must not hide the run's own status
                 print(f"sphjet: jets diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
                 code = code or 1

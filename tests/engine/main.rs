@@ -11,5 +11,6 @@ mod hydrostatic;
 mod kernels;
 mod neighbors;
 mod pairs;
+mod run;
 mod shifting;
 mod walls;

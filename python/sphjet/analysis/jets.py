@@ -16,11 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-#: Columns of ``crossings.npy`` (one row per outward crossing of a probe sphere).
-CROSSING_COLUMNS = ("time", "radius", "x", "y", "z", "vx", "vy", "vz", "mass", "origin")
-_C = {name: i for i, name in enumerate(CROSSING_COLUMNS)}
+from .._core import CROSSING_COLUMNS, POST_IMPINGEMENT
 
-POST_IMPINGEMENT = 1
+# CROSSING_COLUMNS: the columns of ``crossings.npy`` (one row per outward crossing of a probe
+# sphere); POST_IMPINGEMENT: the particle flag bit of fluid past the impingement point. Both
+# are the engine's own definitions (src/io.rs, src/particles.rs).
+_C = {name: i for i, name in enumerate(CROSSING_COLUMNS)}
 
 
 def hasson_peck(phi, half_angle):

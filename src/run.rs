@@ -1,0 +1,293 @@
+//! The run driver: the one loop behind `sphjet run` and `Simulation.run(out=...)`.
+//!
+//! A run steps a simulation to an end time and, when it writes into an output [`Folder`],
+//! keeps there: the frames and run.pvd ([`Output`]), the scene copy (scene.toml), checkpoints
+//! on a schedule, the last good state after a numerical fault (replayed from the newest
+//! checkpoint), the closing frame and final checkpoint (on completion and on a stop),
+//! summary.json and, for probe scenes, crossings.npy. The caller's callback runs between
+//! steps and can stop the run at that step boundary (the CLI polls its Ctrl-C flag there,
+//! Python its signals). Post-processing belongs to the caller, after [`drive`] returns: the
+//! Python package runs the jets diagnostics on the finished folder (`sphjet.cli.post_process`).
+
+use crate::checkpoint;
+use crate::error::{Error, Result};
+use crate::io::{atomic_write, crossing_rows, write_npy, Output, CROSSING_COLUMNS};
+use crate::scene::Scene;
+use crate::sim::Simulation;
+use crate::AnySimulation;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One line on stderr: every message of a run goes through here. A closed stderr (a parent
+/// that went away) must not abort the run, so write errors are dropped.
+pub fn report(args: std::fmt::Arguments<'_>) {
+    let _ = writeln!(std::io::stderr(), "{args}");
+}
+
+/// What the between-steps callback asks of the driver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    /// Stop cleanly at this step boundary (an interrupt).
+    Stop,
+}
+
+/// How a run that raised no error ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    Completed,
+    /// The callback asked to stop; the folder holds the closing frame and a checkpoint.
+    Stopped,
+}
+
+/// The limits and settings of one run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Simulated time to stop at.
+    pub t_end: f64,
+    /// Stop after this many steps of this run.
+    pub max_steps: Option<u64>,
+    /// Worker threads, as reported in summary.json.
+    pub threads: usize,
+    /// Simulated seconds between checkpoints; None: at every frame; 0: only at the end.
+    pub checkpoint_every: Option<f64>,
+    /// A progress bar on stderr (shown only when stderr is a terminal).
+    pub progress_bar: bool,
+}
+
+/// A run's output folder: frames and run.pvd, the checkpoint and what the driver knows of it.
+pub struct Folder {
+    pub output: Output,
+    checkpoint: PathBuf,
+    /// Step count of the newest checkpoint on disk (the replay origin after a fault).
+    saved_at: Option<u64>,
+}
+
+impl Folder {
+    /// Create (or reuse) `dir` for a new run of `scene`, writing the scene (defaults
+    /// included) as scene.toml so the run can be repeated from that file alone.
+    pub fn create(dir: &Path, scene: &Scene) -> Result<Self> {
+        let output = Output::create(dir, scene.output_interval())?;
+        atomic_write(&dir.join("scene.toml"), scene.to_toml().as_bytes())?;
+        Ok(Self { output, checkpoint: dir.join(checkpoint::FILE_NAME), saved_at: None })
+    }
+
+    /// Reopen the folder of an earlier run and load the simulation from its checkpoint.
+    pub fn resume(dir: &Path) -> Result<(AnySimulation, Self)> {
+        let path = dir.join(checkpoint::FILE_NAME);
+        let (sim, extra) = checkpoint::load(&path)?;
+        let output = Output::resume(dir, &extra["output"])?;
+        let steps = crate::with_sim!(&sim, s => s.n_steps);
+        Ok((sim, Self { output, checkpoint: path, saved_at: Some(steps) }))
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.output.dir
+    }
+
+    fn save<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<()> {
+        // The output state goes along so that `--resume` continues this folder's frame series.
+        checkpoint::save(sim, &self.checkpoint, &serde_json::json!({ "output": self.output.state() }))?;
+        self.saved_at = Some(sim.n_steps);
+        Ok(())
+    }
+
+    /// Save unless the newest checkpoint already holds this step.
+    fn save_final<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<()> {
+        if self.saved_at == Some(sim.n_steps) {
+            return Ok(());
+        }
+        self.save(sim)
+    }
+
+    /// After a fault in the step after `good_steps`: rebuild that last good state by replaying
+    /// from the newest checkpoint (or the scene's start) and save it. Determinism makes the
+    /// replay reproduce the run exactly (with the run's own `t_end`, which shortens its last
+    /// step); its cost is at most one checkpoint interval.
+    fn save_last_good<const D: usize>(&mut self, failed: &Simulation<D>, good_steps: u64, t_end: f64) -> Result<()> {
+        let mut sim = match self.saved_at {
+            Some(at) if at == good_steps => return Ok(()),
+            Some(at) if at < good_steps => checkpoint::load_as::<D>(&self.checkpoint)?.0,
+            _ => Simulation::<D>::new(failed.scene.clone())?,
+        };
+        report(format_args!("sphjet: replaying steps {} to {good_steps} to checkpoint the last good state", sim.n_steps));
+        while sim.n_steps < good_steps {
+            sim.step_to(t_end)?;
+        }
+        self.save(&sim)?;
+        report(format_args!(
+            "sphjet: checkpoint of step {good_steps} (t = {:.6e} s) in {}",
+            sim.time,
+            self.checkpoint.display()
+        ));
+        Ok(())
+    }
+}
+
+/// When the next checkpoint is due, every `every` simulated seconds (0: never by time).
+struct Schedule {
+    every: f64,
+    next: f64,
+}
+
+impl Schedule {
+    fn new(time: f64, every: f64) -> Self {
+        Self { every, next: if every > 0.0 { (time / every).floor() * every + every } else { f64::INFINITY } }
+    }
+
+    fn due(&mut self, time: f64) -> bool {
+        if self.every <= 0.0 || time < self.next * (1.0 - 1e-9) {
+            return false;
+        }
+        while self.next <= time * (1.0 + 1e-9) {
+            self.next += self.every;
+        }
+        true
+    }
+}
+
+fn progress_bar(show: bool) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} [{elapsed_precise} < {eta_precise}]")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// Run `sim` to `opts.t_end` (or `opts.max_steps`), writing into `folder` when given, and
+/// calling `between(time)` after every step. Without a folder nothing is written.
+///
+/// A numerical fault returns its error after the folder received the last good state's
+/// checkpoint and a summary with status "failed"; an output error returns after the summary
+/// (when it can still be written).
+pub fn drive<const D: usize>(
+    sim: &mut Simulation<D>,
+    mut folder: Option<&mut Folder>,
+    opts: &RunOptions,
+    between: &mut dyn FnMut(f64) -> Control,
+) -> Result<Outcome> {
+    let t_end = opts.t_end;
+    let mut schedule = folder.as_deref().map(|f| Schedule::new(sim.time, opts.checkpoint_every.unwrap_or(f.output.interval)));
+    if let Some(f) = folder.as_deref_mut() {
+        // A resumed folder already holds the frame of its checkpoint's state.
+        if f.saved_at != Some(sim.n_steps) {
+            f.output.maybe_write(sim, true)?;
+        }
+    }
+    let bar = progress_bar(opts.progress_bar);
+    let start = Instant::now();
+    let steps0 = sim.n_steps;
+    let mut good_steps = sim.n_steps;
+    let mut failure: Result<()> = Ok(());
+    let mut stopped = false;
+    let run = sim.run_until(t_end, opts.max_steps, |s| {
+        good_steps = s.n_steps;
+        if let (Some(f), Some(sch)) = (folder.as_deref_mut(), schedule.as_mut()) {
+            let written = f.output.maybe_write(s, false).and_then(|_| if sch.due(s.time) { f.save(s) } else { Ok(()) });
+            if let Err(e) = written {
+                failure = Err(e);
+                return false;
+            }
+        }
+        bar.set_position((1000.0 * s.time / t_end) as u64);
+        bar.set_message(format!("{:.4e} s", s.time));
+        if between(s.time) == Control::Stop {
+            stopped = true;
+            return false;
+        }
+        true
+    });
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let steps = sim.n_steps - steps0;
+    let Some(f) = folder else {
+        run.and(failure)?;
+        return Ok(if stopped { Outcome::Stopped } else { Outcome::Completed });
+    };
+    let status = match (&run, &failure) {
+        (Err(e), _) | (Ok(()), Err(e)) => format!("failed: {e}"),
+        _ if stopped => "interrupted".to_string(),
+        _ => "completed".to_string(),
+    };
+    if run.is_ok() && failure.is_ok() {
+        // The final state is always checkpointed: a stopped run resumes from it, a completed
+        // one can be extended with --resume DIR --t-end T. The checkpoint is taken before the
+        // closing frame, which is off the output schedule when the run was stopped: a resumed
+        // run writes its next scheduled frame over it, so its series is an unstopped run's.
+        failure = f.save_final(sim).and_then(|()| f.output.maybe_write(sim, true).map(drop));
+    } else if matches!(run, Err(Error::Numerical { .. })) {
+        if let Err(e) = f.save_last_good(sim, good_steps, t_end) {
+            report(format_args!("sphjet: could not checkpoint the last good state: {e}"));
+        }
+    }
+    write_summary(sim, &f.output, opts, wall, steps, &status)?;
+    if sim.scene.probes.is_some() {
+        let rows = crossing_rows(&sim.sources.crossings);
+        write_npy(&f.output.dir.join("crossings.npy"), &rows, CROSSING_COLUMNS.len())?;
+    }
+    run.and(failure)?;
+    report(format_args!(
+        "sphjet: {} {status}: {} particles, {steps} steps to t = {:.4e} s in {wall:.2} s ({:.3e} particle-steps/s, {} threads), {} frames in {}",
+        sim.scene.name,
+        sim.n_particles(),
+        sim.time,
+        sim.n_particles() as f64 * steps as f64 / wall.max(1e-12),
+        opts.threads,
+        f.output.n_frames(),
+        f.dir().display()
+    ));
+    if stopped {
+        report(format_args!("sphjet: resume with: sphjet run --resume {}", f.dir().display()));
+        return Ok(Outcome::Stopped);
+    }
+    Ok(Outcome::Completed)
+}
+
+fn write_summary<const D: usize>(
+    sim: &Simulation<D>,
+    output: &Output,
+    opts: &RunOptions,
+    wall: f64,
+    steps: u64,
+    status: &str,
+) -> Result<()> {
+    let s = &sim.scene;
+    let summary = serde_json::json!({
+        "scene": s.name,
+        "status": status,
+        "dim": D,
+        "n_particles": sim.n_particles(),
+        "n_steps": sim.n_steps,
+        "t_end": opts.t_end,
+        "time": sim.time,
+        "wall_seconds": wall,
+        "particle_steps_per_second": sim.n_particles() as f64 * steps as f64 / wall.max(1e-12),
+        "threads": opts.threads,
+        "dx": s.dx,
+        "h_over_dx": s.h_over_dx,
+        "kernel": s.kernel.name(),
+        "c0": sim.model.eos.c0,
+        "p0": sim.model.eos.p0,
+        "terms": sim.model.active_terms(),
+        "frames": output.n_frames(),
+        "diagnostics": sim.diagnostics(),
+        "nozzles": sim.sources.nozzles.iter().map(|n| serde_json::json!({
+            "diameter": n.diameter,
+            "speed": n.speed,
+            "centre": n.centre.iter().copied().collect::<Vec<f64>>(),
+            "direction": n.dir.iter().copied().collect::<Vec<f64>>(),
+            "columns": n.columns.len(),
+            "particle_mass": n.mass,
+            "mass_flux": n.mass_flux(),
+            "released": n.released,
+        })).collect::<Vec<_>>(),
+        "crossings_columns": CROSSING_COLUMNS,
+    });
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::io("summary.json", e))?;
+    atomic_write(&output.dir.join("summary.json"), text.as_bytes())
+}
