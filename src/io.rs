@@ -48,8 +48,14 @@ fn base64(data: &[u8], out: &mut String) {
 }
 
 /// One VTK binary data block: a UInt64 byte count, then the little-endian values, base64.
+/// Scalars carry no NumberOfComponents (VTK's default is 1), so readers such as meshio give
+/// them as 1-D arrays, as they did from the files python/sphjet wrote through meshio.
 fn data_array(out: &mut String, name: &str, ty: &str, comps: usize, bytes: &[u8]) {
-    let _ = write!(out, "<DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"binary\">");
+    let _ = write!(out, "<DataArray type=\"{ty}\" Name=\"{name}\"");
+    if comps > 1 {
+        let _ = write!(out, " NumberOfComponents=\"{comps}\"");
+    }
+    out.push_str(" format=\"binary\">");
     let mut block = Vec::with_capacity(8 + bytes.len());
     block.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
     block.extend_from_slice(bytes);
