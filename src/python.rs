@@ -205,13 +205,19 @@ impl PySimulation {
         };
         let mut folder = match &out {
             Some(dir) => {
-                // The scene copy carries this run's end time, so it repeats this run.
                 let mut scene = self.inner.scene().clone();
                 scene.time.t_end = t_end;
                 Some(py.detach(|| Folder::create(dir, &scene)).map_err(to_py)?)
             }
             None => None,
         };
+        // While writing a folder the scene carries this run's end time, so that scene.toml
+        // and the checkpoints (which `sphjet run --resume` continues) repeat this run; the
+        // simulation's own scene is restored afterwards.
+        let scene_t_end = self.inner.scene().time.t_end;
+        if folder.is_some() {
+            with_sim!(&mut self.inner, s => s.scene.time.t_end = t_end);
+        }
         // The driver steps with the GIL released; between steps, at most every 100 ms, the
         // callback takes the GIL back briefly to let Python handle signals (Ctrl-C) and to
         // report progress (every 500 ms). A Python exception there stops the run at that step
@@ -240,9 +246,9 @@ impl PySimulation {
             }
         };
         let inner = &mut self.inner;
-        let outcome = py
-            .detach(|| with_sim!(inner, s => crate::run::drive(s, folder.as_mut(), &opts, &mut between)))
-            .map_err(to_py)?;
+        let outcome = py.detach(|| with_sim!(inner, s => crate::run::drive(s, folder.as_mut(), &opts, &mut between)));
+        with_sim!(&mut self.inner, s => s.scene.time.t_end = scene_t_end);
+        let outcome = outcome.map_err(to_py)?;
         if let Some(e) = raised {
             return Err(e);
         }

@@ -178,6 +178,11 @@ pub fn drive<const D: usize>(
         if f.saved_at != Some(sim.n_steps) {
             f.output.maybe_write(sim, true)?;
         }
+        // A run that starts past step 0 with no checkpoint (a Python simulation stepped
+        // before `run(out=...)`) is not the scene's start: checkpoint it as the replay origin.
+        if f.saved_at.is_none() && sim.n_steps > 0 {
+            f.save(sim)?;
+        }
     }
     let bar = progress_bar(opts.progress_bar);
     let start = Instant::now();

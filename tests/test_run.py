@@ -57,6 +57,12 @@ def test_python_run_t_end_argument_is_the_scene_copy_and_summary_end_time(tmp_pa
     sim = sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02})
     sim.run(t_end=0.004, out=tmp_path)
     assert json.loads((tmp_path / "summary.json").read_text())["t_end"] == 0.004
+    # The checkpoint's scene is the scene copy (so `--resume` continues this run); the
+    # simulation's own scene keeps its end time.
+    copy = (tmp_path / "scene.toml").read_text()
+    assert sphjet.Simulation.load(tmp_path / "checkpoint.sphjet").scene_toml == copy
+    assert sim.scene_toml != copy
+    assert sim.scene_toml == sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02}).scene_toml
     again = sphjet.Simulation.from_scene(str(tmp_path / "scene.toml"))
     again.run()
     assert again.n_steps == sim.n_steps and again.time == sim.time
