@@ -68,9 +68,9 @@ def run(name, runs_dir, overrides, t_end, window):
         proc = subprocess.CompletedProcess(args, 0)
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
     if summary.get("status") == "completed" and (not (out / "views.png").exists() or "jets" not in summary):
-        from sphjet.cli import _post_process_jets
+        from sphjet.post import post_process
 
-        _post_process_jets(out)
+        post_process(out)
         summary = json.loads((out / "summary.json").read_text())
     rec = {
         "name": name,

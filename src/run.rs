@@ -7,7 +7,7 @@
 //! summary.json and, for probe scenes, crossings.npy. The caller's callback runs between
 //! steps and can stop the run at that step boundary (the CLI polls its Ctrl-C flag there,
 //! Python its signals). Post-processing belongs to the caller, after [`drive`] returns: the
-//! Python package runs the jets diagnostics on the finished folder (`sphjet.cli.post_process`).
+//! Python package runs the jets diagnostics on the finished folder (`sphjet.post.post_process`).
 
 use crate::checkpoint;
 use crate::error::{Error, Result};

@@ -9,10 +9,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / "python" / "sphjet"
 
 # (module, function): why that import is deferred.
 DEFERRED = {
-    ("sphjet", "Simulation.write_vtu"): "meshio is loaded only when a VTU is written",
     ("sphjet.plots", "_pyplot"): "matplotlib is loaded only for figures, and its Agg backend must be chosen before pyplot",
     ("sphjet.plots", "jet_animation"): "matplotlib's animation writer and meshio (through .io) only for an animation",
-    ("sphjet.cli", "_post_process_jets"): "the sheet analysis and figures only after a run with flux probes",
+    ("sphjet.post", "_post_process_jets"): "the sheet analysis and figures only after a run with flux probes",
     ("sphjet.analysis.jets", "load_run"): "meshio and the XML parser only when a run's frames are read",
 }
 
@@ -106,7 +105,7 @@ def test_the_scan_sees_relative_and_absolute_imports():
     assert "sphjet.validation.cases" in GRAPH["sphjet.validation.stability"]  # from .cases import ...
     assert "sphjet" in GRAPH["sphjet.validation.cases"]  # from .. import Simulation
     assert "sphjet.validation" in GRAPH["sphjet.cli"]  # from .validation import main (a package)
-    assert "sphjet.io" in {t for t, _, _ in imports("sphjet")}  # inside Simulation.write_vtu
+    assert "sphjet.analysis.jets" in {t for t, _, _ in imports("sphjet.post")}  # inside _post_process_jets
     assert find_cycle({"a": ["b"], "b": ["c"], "c": ["a"]}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": ["b"], "b": [], "c": ["a"]}) is None
     # A cycle made only by an absolute import is found too.

@@ -16,6 +16,7 @@ from typing import Any, Callable
 
 from . import _core
 from ._core import SimulationError, scene_descriptions, scenes, show_scene
+from .post import post_process
 
 __all__ = ["Simulation", "SimulationError", "scenes", "scene_descriptions", "show_scene", "__version__"]
 __version__: str = _core.__version__
@@ -55,7 +56,7 @@ class Simulation(_core.Simulation):
         """Run to ``t_end`` (default: the scene's) or for ``max_steps`` steps.
 
         With ``out``, write the folder ``sphjet run`` writes, post-processing included
-        (``sphjet.cli.post_process``); see ``sphjet._core.Simulation.run``.
+        (``sphjet.post.post_process``); see ``sphjet._core.Simulation.run``.
         """
         try:
             super().run(t_end, max_steps, out, progress, checkpoint_every)
@@ -65,14 +66,10 @@ class Simulation(_core.Simulation):
                 _post_process_quietly(out)
             raise
         if out is not None:
-            from .cli import post_process
-
             post_process(out)
 
 
 def _post_process_quietly(out: str | PathLike) -> None:
-    from .cli import post_process
-
     try:
         post_process(out)
     except Exception as e:  # the run's own error is the one to raise

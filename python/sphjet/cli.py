@@ -1,51 +1,14 @@
 """The ``sphjet`` console script: the Rust command-line runner (``sphjet._core.cli_main``),
-then ``post_process`` on the run's folder: for runs with flux probes (the impinging jets),
-the sheet diagnostics (``summary.json`` gains a ``jets`` section), the two views as
-``views.png`` and their animation over the run's frames as ``views.gif``.
-``Simulation.run(out=...)`` calls the same ``post_process``, so both leave the same folder."""
+then, after ``sphjet run``, ``sphjet.post.post_process`` on the run's folder (the jets
+diagnostics for runs with flux probes), as ``Simulation.run(out=...)`` does."""
 
 from __future__ import annotations
 
-import json
-import os
 import sys
-from pathlib import Path
 
 from . import _core
+from .post import post_process
 from .validation import main as validate_main
-
-
-def _post_process_jets(out_dir: Path) -> None:
-    from .analysis import jets
-    from .plots import jet_animation, jet_views
-
-    summary_path = out_dir / "summary.json"
-    result = jets.analyse(out_dir)
-    summary = json.loads(summary_path.read_text())
-    summary["jets"] = result
-    tmp = summary_path.with_name(".summary.json.tmp")
-    tmp.write_text(json.dumps(summary, indent=2))
-    os.replace(tmp, summary_path)
-    _, _, frame = jets.load_run(out_dir)
-    jet_views(frame, out_dir / "views.png", title=f"{summary['scene']}, t = {summary['time'] * 1e3:.2f} ms")
-    jet_animation(out_dir, out_dir / "views.gif")
-    if "error" in result:
-        print(f"sphjet: jets: {result['error']}; views in {out_dir / 'views.png'}", file=sys.stderr)
-        return
-    at5 = min(result["radii"], key=lambda e: abs(e["radius_over_d"] - 5), default=None)
-    flux = f", outflux/inflow at {at5['radius_over_d']:.0f} d = {at5['outflux_over_inflow']:.3f}" if at5 else ""
-    print(
-        f"sphjet: jets: sheet normal {result['sheet_normal_angle_to_y_deg']:.2f} deg from y{flux}, "
-        f"sheet speed/V = {result['sheet_speed_over_jet_speed']:.3f}; views in {out_dir / 'views.png'}",
-        file=sys.stderr,
-    )
-
-
-def post_process(out_dir: str | os.PathLike) -> None:
-    """The post-processing of a run's folder: the jets diagnostics when it has probe crossings."""
-    out_dir = Path(out_dir)
-    if (out_dir / "crossings.npy").exists():
-        _post_process_jets(out_dir)
 
 
 def main(argv: list[str] | None = None) -> int:
