@@ -272,6 +272,12 @@ pub fn save<const D: usize>(sim: &Simulation<D>, path: &Path, extra: &serde_json
     crate::io::atomic_write_with(path, |w| write_to(sim, extra, w))
 }
 
+/// Whether `path` is a file that starts with the checkpoint signature.
+pub fn is_checkpoint(path: &Path) -> bool {
+    let mut magic = [0u8; 8];
+    std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut magic)).is_ok() && &magic == MAGIC
+}
+
 /// The header of a checkpoint file and a reader positioned after it.
 fn open(path: &Path) -> Result<(serde_json::Value, Box<dyn Read>, Checksum)> {
     let f = std::fs::File::open(path).map_err(|e| Error::io(path.display(), e))?;

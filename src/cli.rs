@@ -3,7 +3,7 @@
 //! console script of the Python package.
 
 use crate::error::{Error, Result};
-use crate::run::{drive, report, Control, Folder, Outcome, RunOptions};
+use crate::run::{check_new_run, drive, load_scene, report, Control, Folder, Outcome, RunOptions};
 use crate::scene::{builtin_scenes, Scene};
 use crate::{with_sim, AnySimulation};
 use clap::{Parser, Subcommand};
@@ -33,24 +33,38 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Run the validation cases against their references (run by the `sphjet` console script
+    /// of the Python package; `sphjet validate --help` lists its options).
+    #[command(disable_help_flag = true)]
+    Validate {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
+        args: Vec<String>,
+    },
 }
 
 /// The arguments of `sphjet run`.
 #[derive(clap::Args, Debug)]
 struct RunArgs {
     scene: Option<String>,
-    /// Output folder (default out/<scene name>).
+    /// Output folder (default out/<scene name>). A folder holding another run is refused
+    /// unless --force.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// End time in seconds (overrides time.t_end).
-    #[arg(long)]
+    /// Replace the run in the output folder: its own files (frames/, run.pvd, summary.json,
+    /// checkpoint.sphjet, crossings.npy, scene.toml, views.png, views.gif) are removed once
+    /// the new scene has been built; other files in the folder are left alone.
+    #[arg(long, conflicts_with = "resume")]
+    force: bool,
+    /// End time in seconds (overrides time.t_end; with --resume, a time after the checkpoint's).
+    #[arg(long, value_name = "T", allow_negative_numbers = true)]
     t_end: Option<f64>,
     /// Stop after this many steps.
-    #[arg(long)]
-    max_steps: Option<u64>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    max_steps: Option<i64>,
+    /// Worker threads (default: all cores). At most 4x the cores: more only adds switching
+    /// between threads (1000 threads on 2 cores ran 100x slower).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    threads: Option<i64>,
     /// Override a scene setting, e.g. --set dx=0.002 --set terms.xsph.enabled=false.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -111,20 +125,30 @@ fn execute(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Show { scene, set } => {
-            let s = Scene::load(&scene, &parse_overrides(&set)?)?;
+            let s = load_scene(&scene, &parse_overrides(&set)?)?;
             let _ = write!(std::io::stdout(), "{}", s.to_toml());
             Ok(())
         }
+        Command::Validate { .. } => Err(Error::input(
+            "validate",
+            "the validation suite is Python: run it with the `sphjet` console script of the Python package (pip install .)",
+        )),
         Command::Run(args) => {
             if let Some(t) = args.checkpoint_every {
                 if !(t.is_finite() && t >= 0.0) {
                     return Err(Error::input("--checkpoint-every", format!("expected a time >= 0 s, got {t}")));
                 }
             }
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let threads = match args.threads {
-                Some(0) => return Err(Error::input("--threads", "expected at least 1")),
-                Some(n) => n,
-                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                Some(n) if n < 1 || n as u64 > 4 * cores as u64 => {
+                    return Err(Error::input(
+                        "--threads",
+                        format!("expected 1 to {} (4x the {cores} cores), got {n}", 4 * cores),
+                    ))
+                }
+                Some(n) => n as usize,
+                None => cores,
             };
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -145,19 +169,43 @@ fn remember_output(dir: &Path) {
 
 /// `sphjet run`: a new run of a scene into its folder, or `--resume DIR` of an earlier one.
 fn run(args: RunArgs, threads: usize) -> Result<()> {
-    let RunArgs { scene, out, t_end, max_steps, set, checkpoint_every, resume, .. } = args;
+    let RunArgs { scene, out, force, t_end, max_steps, set, checkpoint_every, resume, .. } = args;
+    if let Some(t) = t_end {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::input("--t-end", format!("expected a positive time in s, got {t}")));
+        }
+    }
+    let max_steps = match max_steps {
+        Some(n) if n < 0 => return Err(Error::input("--max-steps", format!("expected a step count >= 0, got {n}"))),
+        n => n.map(|n| n as u64),
+    };
+    if let Ok(mut g) = LAST_OUTPUT.lock() {
+        *g = None;
+    }
     let (mut sim, mut folder) = match resume {
-        Some(dir) => {
-            remember_output(&dir);
-            let (mut sim, folder) = Folder::resume(&dir)?;
-            if let Some(t) = t_end {
-                if !(t.is_finite() && t > 0.0) {
-                    return Err(Error::input("--t-end", format!("expected a positive time, got {t}")));
+        Some(given) => {
+            let (mut sim, folder) = Folder::resume(&given)?;
+            let (time, t_scene) = with_sim!(&sim, s => (s.time, s.scene.time.t_end));
+            let dir = folder.dir().display();
+            match t_end {
+                Some(t) if t <= time => {
+                    return Err(Error::input(
+                        "--t-end",
+                        format!("expected a time after the checkpoint's t = {time:e} s in {dir}, got {t:e} s"),
+                    ))
                 }
-                with_sim!(&mut sim, s => s.scene.time.t_end = t);
+                Some(t) => with_sim!(&mut sim, s => s.scene.time.t_end = t),
+                None if time >= t_scene => {
+                    return Err(Error::input(
+                        "--resume",
+                        format!("the run in {dir} already reached its t_end = {t_scene:e} s; extend it with --t-end T (T > {time:e} s)"),
+                    ))
+                }
+                None => {}
             }
             let steps = with_sim!(&sim, s => s.n_steps);
-            report(format_args!("sphjet: resuming {} at step {steps}", dir.join(crate::checkpoint::FILE_NAME).display()));
+            report(format_args!("sphjet: resuming {} at step {steps}", folder.dir().join(crate::checkpoint::FILE_NAME).display()));
+            remember_output(folder.dir());
             (sim, folder)
         }
         None => {
@@ -165,12 +213,15 @@ fn run(args: RunArgs, threads: usize) -> Result<()> {
             if let Some(t) = t_end {
                 overrides.push(("time.t_end".into(), format!("{t:e}")));
             }
-            let scene = Scene::load(scene.as_deref().unwrap_or(FLAGSHIP_SCENE), &overrides)?;
+            let scene = load_scene(scene.as_deref().unwrap_or(FLAGSHIP_SCENE), &overrides)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            check_new_run(&dir, force)?;
+            // The scene is built before anything is written: a rejected scene leaves no
+            // folder and replaces no file (not even the scene.toml it may have been read from).
+            let sim = AnySimulation::new(scene)?;
+            let folder = Folder::create(&dir, sim.scene(), force)?;
             remember_output(&dir);
-            // The folder first: a scene too large to build still leaves its scene.toml.
-            let folder = Folder::create(&dir, &scene)?;
-            (AnySimulation::new(scene)?, folder)
+            (sim, folder)
         }
     };
     let opts = RunOptions {

@@ -28,8 +28,9 @@ fn to_py(e: Error) -> PyErr {
     }
 }
 
-/// A Python value as a TOML literal for an override.
-fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
+/// A Python value as a TOML literal for an override: a bool, number, string, a list of
+/// them, or a dict (an inline table). The error says what the value is; the caller names the key.
+fn toml_literal(v: &Bound<'_, PyAny>) -> Result<String, String> {
     if let Ok(b) = v.extract::<bool>() {
         return Ok(b.to_string());
     }
@@ -52,14 +53,22 @@ fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if let Ok(s) = v.extract::<String>() {
         return Ok(toml::Value::String(s).to_string());
     }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut parts = Vec::new();
+        for (k, x) in d.iter() {
+            let k: String = k.extract().map_err(|_| format!("table key {k}: expected a string"))?;
+            parts.push(format!("{} = {}", toml::Value::String(k).to_string(), toml_literal(&x)?));
+        }
+        return Ok(format!("{{ {} }}", parts.join(", ")));
+    }
     if let Ok(items) = v.try_iter() {
         let mut parts = Vec::new();
         for item in items {
-            parts.push(toml_literal(&item?)?);
+            parts.push(toml_literal(&item.map_err(|e| e.to_string())?)?);
         }
         return Ok(format!("[{}]", parts.join(", ")));
     }
-    Err(PyValueError::new_err(format!("override value {v}: expected a bool, number, string or list")))
+    Err(format!("expected a bool, number, string, list or dict, got {v}"))
 }
 
 fn overrides_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
@@ -68,7 +77,8 @@ fn overrides_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String
         for (k, v) in d.iter() {
             let key: String =
                 k.extract().map_err(|_| PyValueError::new_err(format!("override key {k}: expected a string")))?;
-            out.push((key.clone(), toml_literal(&v).map_err(|e| PyValueError::new_err(format!("{key}: {e}")))?));
+            let value = toml_literal(&v).map_err(|e| PyValueError::new_err(format!("{key}: {e}")))?;
+            out.push((key, value));
         }
     }
     Ok(out)
@@ -134,7 +144,7 @@ impl PySimulation {
         let inner = py
             .detach(move || {
                 let scene = match (scene, toml) {
-                    (Some(name), None) => Scene::load(&name, &ov)?,
+                    (Some(name), None) => crate::run::load_scene(&name, &ov)?,
                     (None, Some(text)) => Scene::parse("scene text", &text, &ov)?,
                     (None, None) => return Err(Error::input("scene", "expected a scene name or path, or toml= text")),
                     (Some(_), Some(_)) => {
@@ -172,7 +182,10 @@ impl PySimulation {
     /// frame, 0 only at the end), through the same driver (`run::drive`). Ctrl-C stops at a
     /// step boundary with KeyboardInterrupt, the state consistent; with `out`, after the
     /// closing frame, the checkpoint and the summary are written.
-    #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None, checkpoint_every=None))]
+    /// A folder `out` that holds another run is refused unless `force=True`, which removes
+    /// that run's files first (as `sphjet run --force`).
+    #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None, checkpoint_every=None, force=false))]
+    #[allow(clippy::too_many_arguments)]
     fn run(
         &mut self,
         py: Python<'_>,
@@ -181,6 +194,7 @@ impl PySimulation {
         out: Option<std::path::PathBuf>,
         progress: Option<Py<PyAny>>,
         checkpoint_every: Option<f64>,
+        force: bool,
     ) -> PyResult<()> {
         let t_end = t_end.unwrap_or(self.inner.scene().time.t_end);
         if !(t_end.is_finite()) {
@@ -207,7 +221,11 @@ impl PySimulation {
             Some(dir) => {
                 let mut scene = self.inner.scene().clone();
                 scene.time.t_end = t_end;
-                Some(py.detach(|| Folder::create(dir, &scene)).map_err(to_py)?)
+                let mut folder = py.detach(|| Folder::create(dir, &scene, force)).map_err(to_py)?;
+                // A Python simulation may have been changed since it was built (the
+                // `velocities` setter): its start is checkpointed as the replay origin.
+                folder.start_is_scene = false;
+                Some(folder)
             }
             None => None,
         };
@@ -295,18 +313,26 @@ impl PySimulation {
     fn velocities(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
         with_sim!(&self.inner, s => vectors(py, &s.particles.v))
     }
-    /// Replace the fluid velocities (walls keep theirs) and re-evaluate the rates.
+    /// Replace the fluid velocities (walls keep theirs) and re-evaluate the rates. Any real
+    /// array-like of shape N × dim is taken (converted to float64).
     #[setter]
-    fn set_velocities(&mut self, py: Python<'_>, v: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
-        let arr = v.as_array();
+    fn set_velocities(&mut self, py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let n = self.n_particles();
         let dim = self.dim();
-        if arr.shape() != [n, dim] {
-            return Err(PyValueError::new_err(format!(
-                "velocities: expected shape ({n}, {dim}), got {:?}",
-                arr.shape()
-            )));
+        let expected = || format!("velocities: expected a real array of shape ({n}, {dim})");
+        let np = py.import("numpy")?;
+        let given = np.call_method1("asarray", (v,)).map_err(|_| PyValueError::new_err(expected()))?;
+        let kind: String = given.getattr("dtype")?.getattr("kind")?.extract()?;
+        let shape: Vec<usize> = given.getattr("shape")?.extract()?;
+        if !"biuf".contains(kind.as_str()) || kind.len() != 1 {
+            let dtype = given.getattr("dtype")?.str()?.to_string();
+            return Err(PyValueError::new_err(format!("{}, got dtype {dtype}", expected())));
         }
+        if shape != [n, dim] {
+            return Err(PyValueError::new_err(format!("{}, got shape {shape:?}", expected())));
+        }
+        let v: PyReadonlyArray2<'_, f64> = np.call_method1("ascontiguousarray", (given, "float64"))?.extract()?;
+        let arr = v.as_array();
         if arr.iter().any(|x| !x.is_finite()) {
             return Err(PyValueError::new_err("velocities: expected finite values"));
         }

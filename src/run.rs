@@ -56,30 +56,126 @@ pub struct RunOptions {
     pub progress_bar: bool,
 }
 
+/// The files a run writes into its folder (frames/ is a folder), and so the files that a
+/// forced new run removes: a user's other files in the folder are left alone.
+pub const RUN_FILES: [&str; 8] = [
+    "frames",
+    "run.pvd",
+    "summary.json",
+    checkpoint::FILE_NAME,
+    "crossings.npy",
+    "scene.toml",
+    "views.png",
+    "views.gif",
+];
+
+/// The files in `dir` that show it holds a run (a scene.toml alone is only a scene).
+fn earlier_run(dir: &Path) -> Vec<&'static str> {
+    ["summary.json", checkpoint::FILE_NAME, "run.pvd", "frames"].into_iter().filter(|f| dir.join(f).exists()).collect()
+}
+
+/// Refuse a new run into `dir` when it holds another run, unless `force`. Reads only, so a
+/// caller checks this before building a scene that may take long to build.
+pub fn check_new_run(dir: &Path, force: bool) -> Result<()> {
+    let found = earlier_run(dir);
+    if force || found.is_empty() {
+        return Ok(());
+    }
+    let d = dir.display();
+    Err(Error::input(
+        "--out",
+        format!(
+            "{d} holds another run ({}); replace it with --force (force=True in Python), write to another --out, or continue it with --resume {d}",
+            found.join(", ")
+        ),
+    ))
+}
+
+/// The folder of a checkpoint given either as its run folder or as the checkpoint file.
+pub fn resume_dir(given: &Path) -> &Path {
+    match given.parent() {
+        Some(p) if given.is_file() => {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        }
+        _ => given,
+    }
+}
+
+/// Load a scene (a built-in name or a TOML file) with overrides; a checkpoint given in its
+/// place is refused with the way to continue it (scene.rs cannot know checkpoints).
+pub fn load_scene(name_or_path: &str, overrides: &[(String, String)]) -> Result<Scene> {
+    if checkpoint::is_checkpoint(Path::new(name_or_path)) {
+        return Err(Error::input(
+            "scene",
+            format!("{name_or_path} is a checkpoint, not a scene file; continue its run with sphjet run --resume DIR (its folder)"),
+        ));
+    }
+    Scene::load(name_or_path, overrides)
+}
+
 /// A run's output folder: frames and run.pvd, the checkpoint and what the driver knows of it.
 pub struct Folder {
     pub output: Output,
     checkpoint: PathBuf,
     /// Step count of the newest checkpoint on disk (the replay origin after a fault).
     saved_at: Option<u64>,
+    /// Wall-clock seconds of the earlier parts of a resumed run (0 for a new run).
+    wall_before: f64,
+    /// When this invocation's part of the run started stepping.
+    started: Instant,
+    /// Whether a run at step 0 starts from its scene's state, so that a fault is replayed
+    /// from the scene; false makes the driver checkpoint the start as the replay origin.
+    pub start_is_scene: bool,
 }
 
 impl Folder {
-    /// Create (or reuse) `dir` for a new run of `scene`, writing the scene (defaults
-    /// included) as scene.toml so the run can be repeated from that file alone.
-    pub fn create(dir: &Path, scene: &Scene) -> Result<Self> {
+    /// Open `dir` for a new run of the (already built) `scene`: refused when `dir` holds
+    /// another run unless `force`, which removes that run's files ([`RUN_FILES`]) first. The
+    /// scene (defaults included) is written as scene.toml, so the run can be repeated from
+    /// that file alone. Call it only once the scene has been built, so a rejected scene
+    /// leaves no folder and replaces no file.
+    pub fn create(dir: &Path, scene: &Scene, force: bool) -> Result<Self> {
+        check_new_run(dir, force)?;
+        for f in RUN_FILES {
+            let path = dir.join(f);
+            let removed = if path.is_dir() { std::fs::remove_dir_all(&path) } else { std::fs::remove_file(&path) };
+            match removed {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Error::io(path.display(), e)),
+                _ => {}
+            }
+        }
         let output = Output::create(dir, scene.output_interval())?;
         atomic_write(&dir.join("scene.toml"), scene.to_toml().as_bytes())?;
-        Ok(Self { output, checkpoint: dir.join(checkpoint::FILE_NAME), saved_at: None })
+        Ok(Self {
+            output,
+            checkpoint: dir.join(checkpoint::FILE_NAME),
+            saved_at: None,
+            wall_before: 0.0,
+            started: Instant::now(),
+            start_is_scene: true,
+        })
     }
 
-    /// Reopen the folder of an earlier run and load the simulation from its checkpoint.
-    pub fn resume(dir: &Path) -> Result<(AnySimulation, Self)> {
+    /// Reopen the folder of an earlier run (given as the folder or its checkpoint file) and
+    /// load the simulation from its checkpoint.
+    pub fn resume(given: &Path) -> Result<(AnySimulation, Self)> {
+        let dir = resume_dir(given);
         let path = dir.join(checkpoint::FILE_NAME);
         let (sim, extra) = checkpoint::load(&path)?;
         let output = Output::resume(dir, &extra["output"])?;
         let steps = crate::with_sim!(&sim, s => s.n_steps);
-        Ok((sim, Self { output, checkpoint: path, saved_at: Some(steps) }))
+        let wall_before = extra["wall_seconds_total"].as_f64().unwrap_or(0.0);
+        let started = Instant::now();
+        Ok((sim, Self { output, checkpoint: path, saved_at: Some(steps), wall_before, started, start_is_scene: true }))
+    }
+
+    /// Wall-clock seconds of the whole run so far, earlier resumed parts included.
+    fn wall_total(&self) -> f64 {
+        self.wall_before + self.started.elapsed().as_secs_f64()
     }
 
     pub fn dir(&self) -> &Path {
@@ -88,7 +184,9 @@ impl Folder {
 
     fn save<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<()> {
         // The output state goes along so that `--resume` continues this folder's frame series.
-        checkpoint::save(sim, &self.checkpoint, &serde_json::json!({ "output": self.output.state() }))?;
+        // The wall time so far goes along so that the summary of a resumed run reports all parts.
+        let extra = serde_json::json!({ "output": self.output.state(), "wall_seconds_total": self.wall_total() });
+        checkpoint::save(sim, &self.checkpoint, &extra)?;
         self.saved_at = Some(sim.n_steps);
         Ok(())
     }
@@ -174,13 +272,15 @@ pub fn drive<const D: usize>(
     let t_end = opts.t_end;
     let mut schedule = folder.as_deref().map(|f| Schedule::new(sim.time, opts.checkpoint_every.unwrap_or(f.output.interval)));
     if let Some(f) = folder.as_deref_mut() {
+        f.started = Instant::now();
         // A resumed folder already holds the frame of its checkpoint's state.
         if f.saved_at != Some(sim.n_steps) {
             f.output.maybe_write(sim, true)?;
         }
         // A run that starts past step 0 with no checkpoint (a Python simulation stepped
-        // before `run(out=...)`) is not the scene's start: checkpoint it as the replay origin.
-        if f.saved_at.is_none() && sim.n_steps > 0 {
+        // before `run(out=...)`), or from a state the caller changed, is not the scene's
+        // start: checkpoint it as the replay origin.
+        if f.saved_at.is_none() && (sim.n_steps > 0 || !f.start_is_scene) {
             f.save(sim)?;
         }
     }
@@ -230,7 +330,7 @@ pub fn drive<const D: usize>(
             report(format_args!("sphjet: could not checkpoint the last good state: {e}"));
         }
     }
-    write_summary(sim, &f.output, opts, wall, steps, &status)?;
+    write_summary(sim, &f.output, opts, (wall, f.wall_total()), steps, &status)?;
     if sim.scene.probes.is_some() {
         let rows = crossing_rows(&sim.sources.crossings);
         write_npy(&f.output.dir.join("crossings.npy"), &rows, CROSSING_COLUMNS.len())?;
@@ -257,7 +357,7 @@ fn write_summary<const D: usize>(
     sim: &Simulation<D>,
     output: &Output,
     opts: &RunOptions,
-    wall: f64,
+    (wall, wall_total): (f64, f64),
     steps: u64,
     status: &str,
 ) -> Result<()> {
@@ -271,6 +371,7 @@ fn write_summary<const D: usize>(
         "t_end": opts.t_end,
         "time": sim.time,
         "wall_seconds": wall,
+        "wall_seconds_total": wall_total,
         "particle_steps_per_second": sim.n_particles() as f64 * steps as f64 / wall.max(1e-12),
         "threads": opts.threads,
         "dx": s.dx,

@@ -3,6 +3,7 @@ Python, a non-zero exit status from the CLI), never a panic."""
 
 import os
 
+import numpy as np
 import pytest
 
 import sphjet
@@ -83,8 +84,43 @@ def test_unwritable_output_folder_is_an_os_error(tmp_path):
 
 
 def test_bad_override_values_are_value_errors():
-    with pytest.raises(ValueError, match="override"):
+    with pytest.raises(ValueError, match="^dx: expected a bool, number, string, list or dict, got <object"):
         sphjet.Simulation.from_scene("taylor-green-2d", {"dx": object()})
+    with pytest.raises(ValueError) as e:
+        sphjet.Simulation.from_scene("taylor-green-2d", {"gravity": [0.0, object()]})
+    assert str(e.value).startswith("gravity: expected") and "ValueError" not in str(e.value)
+
+
+def test_a_dict_override_is_a_table():
+    sim = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1, "terms.xsph": {"enabled": True, "epsilon": 0.1}})
+    assert "epsilon = 0.1" in sim.scene_toml
+    with pytest.raises(ValueError) as e:
+        sphjet.Simulation.from_scene("taylor-green-2d", {"dx": {"a": 1}})
+    assert "sequence" not in str(e.value) and str(e.value).startswith("dx: ")
+
+
+@pytest.mark.parametrize(
+    "convert",
+    [lambda v: v.astype(np.float32), lambda v: v.tolist(), lambda v: np.zeros(v.shape, dtype=int)],
+    ids=["float32", "list", "int"],
+)
+def test_velocities_take_any_real_array(convert):
+    sim = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1})
+    v = sim.velocities
+    sim.velocities = convert(v)
+    np.testing.assert_allclose(sim.velocities, np.asarray(convert(v), dtype=np.float64))
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [lambda v: v + 0j, lambda v: v.astype(object), lambda v: v.astype(str), lambda v: v[:, :1], lambda v: "fast"],
+    ids=["complex", "object", "strings", "wrong shape", "text"],
+)
+def test_velocities_refuse_non_real_arrays_with_a_value_error(bad):
+    sim = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1})
+    n = sim.n_particles
+    with pytest.raises(ValueError, match=rf"^velocities: expected a real array of shape \({n}, 2\)"):
+        sim.velocities = bad(sim.velocities)
 
 
 @pytest.mark.parametrize(
@@ -101,7 +137,12 @@ def test_bad_override_values_are_value_errors():
         (["run", "--resume", "/nonexistent/run"], "/nonexistent/run/checkpoint.sphjet"),
         (["run", "dam-break-2d", "--set", "guards.density_band=0"], "guards.density_band"),
         (["run", "dam-break-2d", "--set", "dx=abc"], 'dx: expected a number, got the text "abc"'),
-        (["run", "dam-break-2d", "--t-end", "nan"], "time.t_end: expected a positive finite number, got NaN"),
+        (["run", "dam-break-2d", "--t-end", "nan"], "--t-end: expected a positive time in s, got NaN"),
+        (["run", "dam-break-2d", "--t-end", "-1"], "--t-end: expected a positive time in s, got -1"),
+        (["run", "dam-break-2d", "--max-steps", "-1"], "--max-steps: expected a step count >= 0, got -1"),
+        (["run", "dam-break-2d", "--threads", "-2"], "--threads: expected 1 to"),
+        (["run", "dam-break-2d", "--threads", "1000"], "--threads: expected 1 to"),
+        (["run", "--resume", "/nonexistent/run", "--t-end", "-1"], "--t-end: expected a positive time"),
         (["run", "dam-break-2d", "--set", "gravity=[0,-9.81"], "gravity: expected a list such as [0.0, -9.81]"),
         (["run", "dam-break-2d", "--set", "dx=1e300"], "1e300"),
         (["run", "dam-break-2d", "--set", "walls.layers=2.5"], "walls.layers: expected a whole number >= 0, got 2.5"),

@@ -52,6 +52,7 @@ class Simulation(_core.Simulation):
         out: str | PathLike | None = None,
         progress: bool | Callable[[float, float], Any] | None = None,
         checkpoint_every: float | None = None,
+        force: bool = False,
     ) -> None:
         """Run to ``t_end`` (default: the scene's) or for ``max_steps`` steps.
 
@@ -59,9 +60,10 @@ class Simulation(_core.Simulation):
         (``sphjet.post.post_process``); see ``sphjet._core.Simulation.run``.
         """
         try:
-            super().run(t_end, max_steps, out, progress, checkpoint_every)
-        except BaseException:
+            super().run(t_end, max_steps, out, progress, checkpoint_every, force)
+        except (SimulationError, KeyboardInterrupt):
             # As the console script does after a stopped or failed run: the folder is complete.
+            # A refused run (ValueError) wrote nothing, and a folder it refused is another run's.
             if out is not None:
                 _post_process_quietly(out)
             raise

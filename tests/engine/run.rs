@@ -52,11 +52,11 @@ fn a_stopped_run_resumed_from_its_folder_ends_as_an_unstopped_one() {
     let scene = dam();
     let t_end = scene.time.t_end;
 
-    let mut folder = Folder::create(&straight, &scene).unwrap();
+    let mut folder = Folder::create(&straight, &scene, false).unwrap();
     let mut a = Simulation::<2>::new(scene.clone()).unwrap();
     assert_eq!(drive(&mut a, Some(&mut folder), &options(t_end), &mut |_| Control::Continue).unwrap(), Outcome::Completed);
 
-    let mut folder = Folder::create(&stopped, &scene).unwrap();
+    let mut folder = Folder::create(&stopped, &scene, false).unwrap();
     let mut b = Simulation::<2>::new(scene).unwrap();
     let mut stop_mid = |t: f64| if t > 0.4 * t_end { Control::Stop } else { Control::Continue };
     assert_eq!(drive(&mut b, Some(&mut folder), &options(t_end), &mut stop_mid).unwrap(), Outcome::Stopped);
@@ -79,4 +79,49 @@ fn a_stopped_run_resumed_from_its_folder_ends_as_an_unstopped_one() {
     for d in [stopped, straight] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+#[test]
+fn a_new_run_into_a_run_folder_is_refused_unless_forced_which_removes_only_run_files() {
+    let dir = tmpdir("force");
+    let scene = dam();
+    let t_end = scene.time.t_end;
+    let mut folder = Folder::create(&dir, &scene, false).unwrap();
+    let mut a = Simulation::<2>::new(scene.clone()).unwrap();
+    drive(&mut a, Some(&mut folder), &options(t_end), &mut |_| Control::Continue).unwrap();
+    let old_frames = std::fs::read_dir(dir.join("frames")).unwrap().count();
+    assert!(old_frames > 2);
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    std::fs::write(dir.join("views.png"), "old").unwrap();
+
+    let e = Folder::create(&dir, &scene, false).err().expect("refused").to_string();
+    assert!(e.starts_with("--out: ") && e.contains("--force") && e.contains("--resume"), "{e}");
+    assert!(!e.contains('\n'));
+    assert_eq!(std::fs::read_dir(dir.join("frames")).unwrap().count(), old_frames, "nothing removed on refusal");
+
+    let mut folder = Folder::create(&dir, &scene, true).unwrap();
+    for f in ["frames/frame_00001.vtu", "run.pvd", "summary.json", "checkpoint.sphjet", "views.png"] {
+        assert!(!dir.join(f).exists(), "{f} of the old run remains");
+    }
+    assert_eq!(std::fs::read_to_string(dir.join("notes.txt")).unwrap(), "mine", "a user's file is kept");
+    let mut b = Simulation::<2>::new(scene).unwrap();
+    let short = RunOptions { max_steps: Some(2), ..options(t_end) };
+    drive(&mut b, Some(&mut folder), &short, &mut |_| Control::Continue).unwrap();
+    assert_eq!(pvd_times(&dir).len(), std::fs::read_dir(dir.join("frames")).unwrap().count());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn resume_accepts_the_checkpoint_file_as_well_as_its_folder() {
+    let dir = tmpdir("resume-file");
+    let scene = dam();
+    let mut folder = Folder::create(&dir, &scene, false).unwrap();
+    let mut a = Simulation::<2>::new(scene).unwrap();
+    let opts = RunOptions { max_steps: Some(3), ..options(0.02) };
+    drive(&mut a, Some(&mut folder), &opts, &mut |_| Control::Continue).unwrap();
+    let (from_dir, _) = Folder::resume(&dir).unwrap();
+    let (from_file, f) = Folder::resume(&dir.join("checkpoint.sphjet")).unwrap();
+    assert_eq!(from_dir.scene().name, from_file.scene().name);
+    assert_eq!(f.dir(), dir.as_path());
+    let _ = std::fs::remove_dir_all(&dir);
 }
