@@ -1,6 +1,7 @@
 """Checkpoints, restart, interrupts, killed writes and blow-up checkpoints (issue 6)."""
 
 import json
+import os
 import shutil
 import signal
 import subprocess
@@ -174,6 +175,25 @@ def test_python_run_with_out_checkpoints_the_last_good_state(tmp_path):
         good.step()
 
 
+def test_a_python_state_changed_at_step_0_is_the_replay_origin(tmp_path):
+    scene = {"dx": 0.01, "gravity": [0, -1e5], "block.0.initial": "uniform"}
+
+    def changed():
+        sim = sphjet.Simulation.from_scene("dam-break-2d", scene)
+        sim.velocities = sim.velocities + [0.5, 0.0]
+        return sim
+
+    with pytest.raises(sphjet.SimulationError) as e:
+        changed().run(out=tmp_path / "o", checkpoint_every=0.0)
+    failed_step = int(str(e.value).split("step ")[1].split(",")[0])
+    good = sphjet.Simulation.load(tmp_path / "o" / "checkpoint.sphjet")
+    assert good.n_steps == failed_step - 1
+    # The saved state continues the changed start, not the scene's.
+    again = changed()
+    again.step(failed_step - 1)
+    assert_same_state(good, again)
+
+
 def test_python_run_checkpoints_at_frames_and_at_the_end(tmp_path):
     sim = sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02, "t_end": 0.02, "output_interval": 0.01})
     sim.run(out=tmp_path / "o")
@@ -213,3 +233,50 @@ def test_full_disk_is_one_clear_error_and_the_last_checkpoint_survives(tmp_path)
     assert (out / "checkpoint.sphjet").stat().st_size <= limit
     leftovers = [p.name for p in out.rglob("*") if ".tmp-" in p.name]
     assert leftovers == []
+
+
+JETS = ["impinging-jets", "--set", "dx=0.0005", "--t-end", "0.005", "--threads", "2"]
+
+
+def test_sigint_during_post_processing_exits_130_and_leaves_the_run_complete(tmp_path):
+    out = tmp_path / "jets"
+    proc = start_cli(tmp_path, "run", *JETS, "--out", str(out))
+    # summary.json is the run's last file before the post-processing (views.png, views.gif).
+    wait_for(out / "summary.json", proc, timeout=300)
+    time.sleep(0.3)
+    assert proc.poll() is None, "the post-processing ended before the signal"
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert time.monotonic() - sent < 2.0
+    assert "panicked" not in err and "Traceback" not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    assert final_state(out).time == summary["time"]
+    assert not (out / "views.gif").exists()
+
+
+def test_sigint_during_the_run_skips_the_post_processing(tmp_path):
+    out = tmp_path / "jets"
+    proc = start_cli(tmp_path, "run", *JETS, "--out", str(out))
+    wait_for(out / "frames" / "frame_00001.vtu", proc, timeout=300)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    assert "jets" not in json.loads((out / "summary.json").read_text())
+    assert not (out / "views.png").exists() and "sphjet: jets" not in err
+
+
+def test_write_vtu_follows_the_umask(tmp_path):
+    sim = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1})
+    old = os.umask(0o027)
+    try:
+        sim.write_vtu(tmp_path / "f.vtu")
+        sim.run(max_steps=1, out=tmp_path / "o")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "f.vtu").stat().st_mode & 0o777 == 0o666 & ~0o027
+    for f in ["frames/frame_00000.vtu", "summary.json", "checkpoint.sphjet", "run.pvd"]:
+        assert (tmp_path / "o" / f).stat().st_mode & 0o777 == 0o640, f

@@ -1,32 +1,62 @@
 """The ``sphjet`` console script: the Rust command-line runner (``sphjet._core.cli_main``),
 then, after ``sphjet run``, ``sphjet.post.post_process`` on the run's folder (the jets
-diagnostics for runs with flux probes), as ``Simulation.run(out=...)`` does."""
+diagnostics for runs with flux probes), as ``Simulation.run(out=...)`` does. ``validate``
+(listed in the Rust CLI's help) is Python: it goes to ``sphjet.validation``."""
 
 from __future__ import annotations
 
+import signal
 import sys
 
 from . import _core
 from .post import post_process
 from .validation import main as validate_main
 
+#: The exit status of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT), as the Rust CLI's.
+INTERRUPTED = 130
 
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else list(argv)
+
+def _restore_python_signals() -> None:
+    """The Rust runner installs its own Ctrl-C/SIGTERM handler (a flag polled between steps)
+    and it stays installed after the run; give SIGINT back to Python (KeyboardInterrupt) and
+    SIGTERM its default, so the post-processing can be interrupted."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _main(args: list[str]) -> int:
     if args[:1] == ["validate"]:
-        code = validate_main(args[1:])
-        if argv is None:
-            sys.exit(code)
-        return code
+        return validate_main(args[1:])
+    if args[:2] == ["help", "validate"]:
+        return validate_main(["--help"])
     code = _core.cli_main(["sphjet", *args])
+    _restore_python_signals()
+    if code == INTERRUPTED:
+        # The run stopped at a step boundary with its checkpoint; it resumes with
+        # `sphjet run --resume DIR`, whose completion post-processes the folder.
+        return code
     if args[:1] == ["run"]:
         out = _core.last_output_dir()
         if out is not None:
             try:
                 post_process(out)
+            except KeyboardInterrupt:
+                raise
             except Exception as e:  # a diagnostic failure must not hide the run's own status
                 print(f"sphjet: jets diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
                 code = code or 1
+    return code
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else list(argv)
+    try:
+        code = _main(args)
+    except KeyboardInterrupt:
+        print("sphjet: interrupted", file=sys.stderr)
+        code = INTERRUPTED
+    except SystemExit as e:  # argparse's --help and usage errors
+        code = e.code if isinstance(e.code, int) else 0 if e.code is None else 2
     if argv is None:
         sys.exit(code)
     return code
