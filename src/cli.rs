@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::run::{check_new_run, drive, load_scene, report, Control, Folder, Outcome, RunOptions};
-use crate::scene::{builtin_scenes, Scene};
+use crate::scene::builtin_scenes;
 use crate::{with_sim, AnySimulation};
 use clap::{Parser, Subcommand};
 use std::io::Write;
