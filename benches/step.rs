@@ -48,7 +48,7 @@ fn build_with(overrides: &[(String, String)], dx: f64, expect: usize) -> Simulat
     eprintln!(
         "built {SCENE} at dx = {dx:.4e}: {} particles ({} fluid) in {:.2} s",
         expect,
-        sim.particles.count(sphjet::particles::FLUID),
+        sim.particles.count(sphjet::particles::Kind::Fluid),
         t.elapsed().as_secs_f64()
     );
     sim

@@ -263,7 +263,7 @@ fn main() {
     }
     let build_peak_kb = status_kb("VmHWM:").unwrap_or(0);
     let n = sim.n_particles();
-    let n_fluid = sim.particles.count(sphjet::particles::FLUID);
+    let n_fluid = sim.particles.count(sphjet::particles::Kind::Fluid);
     for _ in 0..warmup {
         sim.step().expect("step");
     }

@@ -2,8 +2,8 @@
 
 use crate::eos::Tait;
 use crate::error::{Error, Result};
-use crate::grid::Vector;
-use crate::particles::{Particles, FLUID, WALL};
+use crate::math::Vector;
+use crate::particles::{Kind, Particles};
 use crate::scene::{side_axis, Initial, Scene, WallBox};
 use std::f64::consts::PI;
 
@@ -202,7 +202,7 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
                     (v, eos.density(pr))
                 }
             };
-            p.push(x, v, rho, rho * vol, FLUID);
+            p.push(x, v, rho, rho * vol, Kind::Fluid);
             source.push(bi as u32);
         });
     }
@@ -232,7 +232,7 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
             pad[a] = if s.periodic(a) { 0 } else { layers };
         }
         wall_lattice::<D>(&w.min, inner, pad, &sides, dx, &mut |x| {
-            p.push(x, vel, eos.rho0, eos.rho0 * vol, WALL);
+            p.push(x, vel, eos.rho0, eos.rho0 * vol, Kind::Wall);
             source.push((s.blocks.len() + wi) as u32);
         });
     }
@@ -291,7 +291,7 @@ fn check_overlap<const D: usize>(s: &Scene, p: &Particles<D>, source: &[u32]) ->
     sorted.sort_unstable();
     let lim2 = (0.9 * dx) * (0.9 * dx);
     let last = D - 1;
-    for i in (0..n).filter(|&i| p.kind[i] != WALL) {
+    for i in (0..n).filter(|&i| p.kind[i] != Kind::Wall) {
         let x = &p.x[i];
         let base: [i64; D] = std::array::from_fn(|a| cell(x, a));
         // Offsets −1..=1 on every axis but the last, which is the contiguous key range.
@@ -314,7 +314,7 @@ fn check_overlap<const D: usize>(s: &Scene, p: &Particles<D>, source: &[u32]) ->
                 if j == i || source[i] == source[j] || (p.x[j] - x).norm_squared() >= lim2 {
                     continue;
                 }
-                let what = if p.kind[j] == WALL { "a wall" } else { "another fluid block" };
+                let what = if p.kind[j] == Kind::Wall { "a wall" } else { "another fluid block" };
                 return Err(Error::input(
                     source_name(s, source[i]),
                     format!(

@@ -21,9 +21,9 @@
 //! file, or one whose sections do not match is refused with a message that says which.
 
 use crate::error::{Error, Result};
-use crate::grid::Vector;
+use crate::math::Vector;
 use crate::model::Model;
-use crate::particles::Particles;
+use crate::particles::{Kind, Particles};
 use crate::scene::Scene;
 use crate::sim::Simulation;
 use crate::sources::{Crossing, Sources};
@@ -237,7 +237,7 @@ pub fn write_to<const D: usize>(
     out.section("v_eval", &p.v_eval)?;
     out.section("v_visc", &p.v_visc)?;
     out.section("a", &p.a)?;
-    out.section("xsph", &p.xsph)?;
+    out.section("xsph", &p.drift)?;
     out.section("rho", &p.rho)?;
     out.section("rho_eval", &p.rho_eval)?;
     out.section("drho", &p.drho)?;
@@ -245,7 +245,7 @@ pub fn write_to<const D: usize>(
     out.section("m", &p.m)?;
     out.section("eta", &p.eta)?;
     out.section("stress", &p.stress)?;
-    out.section("kind", &p.kind)?;
+    out.section("kind", &p.kind.iter().map(|&k| k as u8).collect::<Vec<u8>>())?;
     out.section("id", &p.id)?;
     out.section("origin", &p.origin)?;
     out.section("flags", &p.flags)?;
@@ -300,6 +300,21 @@ fn open(path: &Path) -> Result<(serde_json::Value, Box<dyn Read>, Checksum)> {
     Ok((header, r, sum))
 }
 
+/// The `kind` section: one byte a particle, each a [`Kind`].
+fn kinds(rd: &mut Reader<'_>, n: usize) -> Result<Vec<Kind>> {
+    let bytes = rd.section::<u8>("kind", Some(n))?;
+    bytes
+        .iter()
+        .map(|&b| {
+            Kind::from_u8(b).ok_or_else(|| {
+                rd.corrupt(format!(
+                    "section `kind`: particle kind {b}, expected 0 (fluid), 1 (wall) or 2 (nozzle buffer)"
+                ))
+            })
+        })
+        .collect()
+}
+
 fn restore<const D: usize>(header: &serde_json::Value, rd: &mut Reader<'_>) -> Result<Simulation<D>> {
     let toml = header["scene"].as_str().ok_or_else(|| rd.corrupt("header has no scene"))?;
     let n = header["particles"].as_u64().ok_or_else(|| rd.corrupt("header has no particle count"))? as usize;
@@ -316,7 +331,7 @@ fn restore<const D: usize>(header: &serde_json::Value, rd: &mut Reader<'_>) -> R
         v_eval: rd.section("v_eval", Some(n))?,
         v_visc: rd.section("v_visc", Some(n))?,
         a: rd.section("a", Some(n))?,
-        xsph: rd.section("xsph", Some(n))?,
+        drift: rd.section("xsph", Some(n))?,
         rho: rd.section("rho", Some(n))?,
         rho_eval: rd.section("rho_eval", Some(n))?,
         drho: rd.section("drho", Some(n))?,
@@ -324,7 +339,7 @@ fn restore<const D: usize>(header: &serde_json::Value, rd: &mut Reader<'_>) -> R
         m: rd.section("m", Some(n))?,
         eta: rd.section("eta", Some(n))?,
         stress: rd.section("stress", Some(n))?,
-        kind: rd.section("kind", Some(n))?,
+        kind: kinds(rd, n)?,
         id: rd.section("id", Some(n))?,
         origin: rd.section("origin", Some(n))?,
         flags: rd.section("flags", Some(n))?,

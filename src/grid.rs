@@ -12,10 +12,8 @@
 //! particles of that cell, not stored for every cell.
 
 use crate::error::{Error, Result};
-use nalgebra::SVector;
+use crate::math::Vector;
 use rayon::prelude::*;
-
-pub type Vector<const D: usize> = SVector<f64, D>;
 
 /// Largest number of cells along one axis (keeps cell keys within 60 bits).
 const MAX_CELLS_PER_AXIS: usize = 1 << 20;

@@ -73,7 +73,7 @@ fn f64_bytes(v: impl Iterator<Item = f64>) -> Vec<u8> {
 pub fn vtu_string<const D: usize>(sim: &Simulation<D>) -> String {
     let p = &sim.particles;
     let n = p.len();
-    let pad3 = |v: &crate::grid::Vector<D>| {
+    let pad3 = |v: &crate::math::Vector<D>| {
         let v = *v;
         (0..3).map(move |a| if a < D { v[a] } else { 0.0 })
     };

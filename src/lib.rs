@@ -14,14 +14,17 @@ pub mod error;
 pub mod grid;
 pub mod io;
 pub mod kernel;
+pub mod math;
 pub mod model;
 pub mod pairs;
 pub mod particles;
 pub mod physics;
 pub mod run;
 pub mod scene;
+mod shared;
 pub mod sim;
 pub mod sources;
+pub mod terms;
 
 #[cfg(feature = "python")]
 mod python;

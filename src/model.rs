@@ -1,5 +1,6 @@
 //! The resolved model: which terms a scene enabled and their constants, in SI units.
-//! Built once from a [`Scene`]; the step reads only this.
+//! Built once from a [`Scene`]; the step reads its physics from this (the guards and the
+//! domain it reads from the scene).
 
 use crate::eos::Tait;
 use crate::kernel::KernelKind;

@@ -1,16 +1,42 @@
 //! Particle storage: struct of arrays, kept in cell order (the grid's permutation is applied
 //! to every array each rebuild so that neighbours sit close in memory).
 
-use crate::grid::Vector;
+use crate::math::Vector;
 use rayon::prelude::*;
 
-/// `kind` value of fluid particles.
-pub const FLUID: u8 = 0;
-/// `kind` value of wall (boundary) particles.
-pub const WALL: u8 = 1;
-/// `kind` value of nozzle buffer particles: moving at the jet speed, ρ0 and zero pressure,
-/// they become fluid when they cross the nozzle's exit plane.
-pub const INLET: u8 = 2;
+/// What a particle is. The byte values are those of checkpoints, VTU frames and Python's
+/// `Simulation.kind`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Kind {
+    Fluid = 0,
+    /// A wall (boundary) particle.
+    Wall = 1,
+    /// A nozzle buffer particle: moving at the jet speed, ρ0 and zero pressure, it becomes
+    /// fluid when it crosses the nozzle's exit plane.
+    Inlet = 2,
+}
+
+impl Kind {
+    /// The kind stored as byte `b`, if it is one.
+    pub fn from_u8(b: u8) -> Option<Kind> {
+        match b {
+            0 => Some(Kind::Fluid),
+            1 => Some(Kind::Wall),
+            2 => Some(Kind::Inlet),
+            _ => None,
+        }
+    }
+
+    /// The name error messages use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Fluid => "fluid",
+            Kind::Wall => "wall",
+            Kind::Inlet => "nozzle buffer",
+        }
+    }
+}
 
 /// `flags` bit: the particle has passed through the impingement region (see `Probes`).
 pub const POST_IMPINGEMENT: u8 = 1;
@@ -27,8 +53,9 @@ pub struct Particles<const D: usize> {
     pub v_visc: Vec<Vector<D>>,
     /// Acceleration dv/dt from the last evaluation.
     pub a: Vec<Vector<D>>,
-    /// Drift correction from the last evaluation: XSPH, plus the shifting velocity when enabled.
-    pub xsph: Vec<Vector<D>>,
+    /// Drift velocity added to v when positions advance, from the last evaluation: the XSPH
+    /// correction, plus the shifting velocity when shifting is enabled.
+    pub drift: Vec<Vector<D>>,
     /// Density: ρ_n between steps, ρ_{n+½} inside one. Walls: extrapolated.
     pub rho: Vec<f64>,
     /// Density at which the rates are evaluated (predicted ρ_{n+1}).
@@ -49,7 +76,7 @@ pub struct Particles<const D: usize> {
     pub eta: Vec<f64>,
     /// Artificial-stress factor R_i at the last evaluation.
     pub stress: Vec<f64>,
-    pub kind: Vec<u8>,
+    pub kind: Vec<Kind>,
     /// Stable identity (creation order), permuted with the particles.
     pub id: Vec<u64>,
     /// 1 + index of the nozzle a particle came from; 0 for particles of blocks and walls.
@@ -66,7 +93,8 @@ pub struct PermuteScratch<const D: usize> {
     vec: Vec<Vector<D>>,
     /// 8-byte words: f64 arrays (as bits) and ids share one buffer.
     w8: Vec<u64>,
-    kind: Vec<u8>,
+    kind: Vec<Kind>,
+    flags: Vec<u8>,
     origin: Vec<u16>,
 }
 
@@ -93,12 +121,12 @@ impl<const D: usize> Particles<D> {
     }
 
     /// Append one particle with everything derived left at zero.
-    pub fn push(&mut self, x: Vector<D>, v: Vector<D>, rho: f64, m: f64, kind: u8) {
+    pub fn push(&mut self, x: Vector<D>, v: Vector<D>, rho: f64, m: f64, kind: Kind) {
         self.push_from(x, v, rho, m, kind, 0);
     }
 
     /// Append one particle that came from source `origin` (1 + nozzle index, 0 for none).
-    pub fn push_from(&mut self, x: Vector<D>, v: Vector<D>, rho: f64, m: f64, kind: u8, origin: u16) {
+    pub fn push_from(&mut self, x: Vector<D>, v: Vector<D>, rho: f64, m: f64, kind: Kind, origin: u16) {
         let id = self.next_id;
         self.next_id += 1;
         self.origin.push(origin);
@@ -108,7 +136,7 @@ impl<const D: usize> Particles<D> {
         self.v_eval.push(v);
         self.v_visc.push(v);
         self.a.push(Vector::zeros());
-        self.xsph.push(Vector::zeros());
+        self.drift.push(Vector::zeros());
         self.rho.push(rho);
         self.rho_eval.push(rho);
         self.drho.push(0.0);
@@ -122,7 +150,7 @@ impl<const D: usize> Particles<D> {
 
     /// Reorder the arrays that carry state across a rebuild. The rest are rewritten for every
     /// particle by the evaluation that follows each rebuild, so they are not moved: `a`, `drho`,
-    /// `xsph` (force pass), `p` (EOS and walls), `eta` (shear-rate pass), `stress` (only read
+    /// `drift` (force pass), `p` (EOS and walls), `eta` (shear-rate pass), `stress` (only read
     /// when artificial stress is on, which recomputes it) and `v_visc` (a copy of `v_eval`).
     pub fn apply_permutation(&mut self, perm: &[u32], s: &mut PermuteScratch<D>) {
         permute(&mut self.x, perm, &mut s.vec);
@@ -134,7 +162,7 @@ impl<const D: usize> Particles<D> {
         permute(&mut self.kind, perm, &mut s.kind);
         permute(&mut self.id, perm, &mut s.w8);
         permute(&mut self.origin, perm, &mut s.origin);
-        permute(&mut self.flags, perm, &mut s.kind);
+        permute(&mut self.flags, perm, &mut s.flags);
         self.v_visc.par_iter_mut().zip(self.v_eval.par_iter()).for_each(|(a, b)| *a = *b);
     }
 
@@ -149,7 +177,7 @@ impl<const D: usize> Particles<D> {
         r(&mut self.v_eval, keep);
         r(&mut self.v_visc, keep);
         r(&mut self.a, keep);
-        r(&mut self.xsph, keep);
+        r(&mut self.drift, keep);
         r(&mut self.rho, keep);
         r(&mut self.rho_eval, keep);
         r(&mut self.drho, keep);
@@ -164,7 +192,7 @@ impl<const D: usize> Particles<D> {
         r(&mut self.flags, keep);
     }
 
-    pub fn count(&self, kind: u8) -> usize {
+    pub fn count(&self, kind: Kind) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()
     }
 }

@@ -80,7 +80,7 @@ pub struct PySimulation {
     inner: AnySimulation,
 }
 
-fn vectors<const D: usize>(py: Python<'_>, v: &[crate::grid::Vector<D>]) -> Py<PyArray2<f64>> {
+fn vectors<const D: usize>(py: Python<'_>, v: &[crate::math::Vector<D>]) -> Py<PyArray2<f64>> {
     let flat: Vec<f64> = v.iter().flat_map(|x| x.iter().copied().collect::<Vec<_>>()).collect();
     Array2::from_shape_vec((v.len(), D), flat).expect("shape").into_pyarray(py).unbind()
 }
@@ -314,7 +314,7 @@ impl PySimulation {
         py.detach(|| {
             with_sim!(inner, s => {
                 for i in 0..n {
-                    if s.particles.kind[i] == crate::particles::FLUID {
+                    if s.particles.kind[i] == crate::particles::Kind::Fluid {
                         for a in 0..dim {
                             s.particles.v[i][a] = arr[[i, a]];
                         }
@@ -343,7 +343,7 @@ impl PySimulation {
     /// 0 = fluid, 1 = wall, 2 = nozzle buffer (not yet released).
     #[getter]
     fn kind(&self, py: Python<'_>) -> Py<PyArray1<u8>> {
-        with_sim!(&self.inner, s => s.particles.kind.clone().into_pyarray(py).unbind())
+        with_sim!(&self.inner, s => s.particles.kind.iter().map(|&k| k as u8).collect::<Vec<u8>>().into_pyarray(py).unbind())
     }
     /// Stable particle identities (the arrays are reordered by cell every step).
     #[getter]

@@ -14,13 +14,16 @@
 
 use crate::builder;
 use crate::error::{Error, Result};
-use crate::grid::{Grid, GridSpec, Vector};
+use crate::grid::{Grid, GridSpec};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
+use crate::math::Vector;
 use crate::model::Model;
-use crate::particles::{Particles, PermuteScratch, FLUID, INLET, WALL};
-use crate::physics::{self, PairConstants, Terms};
+use crate::pairs;
+use crate::particles::{Kind, Particles, PermuteScratch};
+use crate::physics;
 use crate::scene::Scene;
 use crate::sources::{MassBalance, Sources};
+use crate::terms::{dispatch_terms, PairConstants, TermSet};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -66,40 +69,12 @@ pub struct Simulation<const D: usize> {
     scratch: PermuteScratch<D>,
 }
 
-/// Which fused loop a model needs: one branch per enabled-term combination (and kernel), so
-/// each combination is compiled on its own and disabled terms cost nothing.
-macro_rules! dispatch_terms {
-    ($k:ty, $m:expr, $f:ident, $($arg:expr),*) => {{
-        let flags = (
-            $m.artificial_stress.is_some(),
-            $m.viscosity != crate::model::Viscosity::Inviscid,
-            $m.artificial_viscosity.is_some(),
-            $m.xsph.is_some(),
-            $m.density_diffusion.is_some(),
-        );
-        terms_rec!($k, $f, ($($arg),*), [flags.0, flags.1, flags.2, flags.3, flags.4], [])
-    }};
-}
-
-/// Expands `$f::<$k, Terms<..>, D>(args)` for every combination of the runtime flags.
-macro_rules! terms_rec {
-    ($k:ty, $f:ident, $args:tt, [], [$($b:tt),*]) => {
-        $f::<$k, Terms<$($b),*>, D> $args
-    };
-    ($k:ty, $f:ident, $args:tt, [$head:expr $(, $rest:expr)*], [$($b:tt),*]) => {
-        if $head {
-            terms_rec!($k, $f, $args, [$($rest),*], [$($b,)* true])
-        } else {
-            terms_rec!($k, $f, $args, [$($rest),*], [$($b,)* false])
-        }
-    };
-}
-
-fn evaluate_with<K: Kernel, T: physics::TermSet, const D: usize>(model: &Model, grid: &Grid<D>, p: &mut Particles<D>) {
+/// One rate evaluation with kernel `K` and the pair terms `T` (see [`dispatch_terms!`]).
+fn evaluate_with<K: Kernel, T: TermSet, const D: usize>(model: &Model, grid: &Grid<D>, p: &mut Particles<D>) {
     let kernel = K::new(model.h, D);
     physics::count_fluid_before(p);
     physics::equation_of_state(model, p);
-    if p.kind.contains(&WALL) {
+    if p.kind.contains(&Kind::Wall) {
         physics::wall_pass(model, kernel, grid, p);
     }
     physics::pressure_over_density2(p);
@@ -108,12 +83,12 @@ fn evaluate_with<K: Kernel, T: physics::TermSet, const D: usize>(model: &Model, 
     let c = PairConstants::<D>::new(model);
     // The outputs are moved out for the pass so it can read the rest of `p` while writing them.
     let (mut a, mut drho) = (std::mem::take(&mut p.a), std::mem::take(&mut p.drho));
-    let mut xsph = std::mem::take(&mut p.xsph);
-    physics::force_pass::<K, T, D>(&c, kernel, grid, p, &mut a, &mut drho, &mut xsph);
+    let mut drift = std::mem::take(&mut p.drift);
+    pairs::force_pass_pairs::<K, T, D>(&c, kernel, grid, p, &mut a, &mut drho, &mut drift);
     if let Some(s) = &model.shifting {
-        physics::shifting_pass(s, kernel, grid, p, &mut a, &mut drho, &mut xsph);
+        physics::shifting_pass(s, kernel, grid, p, &mut a, &mut drho, &mut drift);
     }
-    (p.a, p.drho, p.xsph) = (a, drho, xsph);
+    (p.a, p.drho, p.drift) = (a, drho, drift);
 }
 
 impl<const D: usize> Simulation<D> {
@@ -186,7 +161,7 @@ impl<const D: usize> Simulation<D> {
         self.particles.len()
     }
 
-    /// Rebuild the grid, reorder, and evaluate a, dρ/dt and XSPH at (x, v_eval, ρ_eval).
+    /// Rebuild the grid, reorder, and evaluate a, dρ/dt and the drift at (x, v_eval, ρ_eval).
     pub fn evaluate(&mut self) -> Result<()> {
         self.grid.rebuild(&self.spec, &self.particles.x)?;
         self.particles.apply_permutation(&self.grid.perm, &mut self.scratch);
@@ -209,8 +184,8 @@ impl<const D: usize> Simulation<D> {
         let (vmax2, amax2, rhomax) = (0..p.len())
             .into_par_iter()
             .map(|i| match p.kind[i] {
-                FLUID => (p.v[i].norm_squared(), p.a[i].norm_squared(), p.rho[i]),
-                INLET => (p.v[i].norm_squared(), 0.0, 0.0),
+                Kind::Fluid => (p.v[i].norm_squared(), p.a[i].norm_squared(), p.rho[i]),
+                Kind::Inlet => (p.v[i].norm_squared(), 0.0, 0.0),
                 _ => (0.0, 0.0, 0.0),
             })
             .reduce(|| (0.0f64, 0.0f64, 0.0f64), |x, y| (x.0.max(y.0), x.1.max(y.1), x.2.max(y.2)));
@@ -260,10 +235,10 @@ impl<const D: usize> Simulation<D> {
             self.r0.par_extend(p.x.par_iter().map(|x| src.probe_radius_of(x)));
         }
         {
-            // Kick ½Δt, drift Δt (with XSPH), predict v and ρ at t + Δt; walls and buffers move
-            // at their prescribed velocity.
+            // Kick ½Δt, drift Δt (with XSPH and shifting), predict v and ρ at t + Δt; walls and
+            // buffers move at their prescribed velocity.
             let p = &mut self.particles;
-            let (a, drho, xsph, kind) = (&p.a, &p.drho, &p.xsph, &p.kind);
+            let (a, drho, drift, kind) = (&p.a, &p.drho, &p.drift, &p.kind);
             p.x.par_chunks_mut(CHUNK)
                 .zip(p.v.par_chunks_mut(CHUNK))
                 .zip(p.v_eval.par_chunks_mut(CHUNK))
@@ -273,10 +248,10 @@ impl<const D: usize> Simulation<D> {
                 .for_each(|(c, ((((x, v), ve), rho), rhoe))| {
                     for k in 0..x.len() {
                         let i = c * CHUNK + k;
-                        if kind[i] == FLUID {
+                        if kind[i] == Kind::Fluid {
                             v[k] += a[i] * half;
                             rho[k] += drho[i] * half;
-                            x[k] += (v[k] + xsph[i]) * dt;
+                            x[k] += (v[k] + drift[i]) * dt;
                             ve[k] = v[k] + a[i] * half;
                             rhoe[k] = rho[k] + drho[i] * half;
                         } else {
@@ -291,7 +266,7 @@ impl<const D: usize> Simulation<D> {
         let src = &mut self.sources;
         if probes {
             for i in 0..p.len() {
-                if p.kind[i] == FLUID {
+                if p.kind[i] == Kind::Fluid {
                     src.observe(p, i, self.r0[i], t_new);
                 }
             }
@@ -303,7 +278,7 @@ impl<const D: usize> Simulation<D> {
         let p = &mut self.particles;
         let (a, drho, kind) = (&p.a, &p.drho, &p.kind);
         p.v.par_iter_mut().zip(p.rho.par_iter_mut()).enumerate().for_each(|(i, (v, rho))| {
-            if kind[i] == FLUID {
+            if kind[i] == Kind::Fluid {
                 *v += a[i] * half;
                 *rho += drho[i] * half;
             }
@@ -324,7 +299,7 @@ impl<const D: usize> Simulation<D> {
         }
         let p = &self.particles;
         let worst = (0..p.len())
-            .filter(|&i| p.kind[i] == FLUID)
+            .filter(|&i| p.kind[i] == Kind::Fluid)
             .max_by(|&i, &j| {
                 let rate = |k: usize| p.a[k].norm() + p.v[k].norm() / self.model.h;
                 rate(i).total_cmp(&rate(j))
@@ -381,11 +356,7 @@ impl<const D: usize> Simulation<D> {
             self.n_steps,
             self.time,
             self.particles.id[i],
-            match self.particles.kind[i] {
-                FLUID => "fluid",
-                WALL => "wall",
-                _ => "nozzle buffer",
-            }
+            self.particles.kind[i].name()
         ))
     }
 
@@ -397,7 +368,7 @@ impl<const D: usize> Simulation<D> {
         let rho0 = self.model.eos.rho0;
         let band = self.scene.guards.density_band;
         let (lo, hi) = ((1.0 - band) * rho0, (1.0 + band) * rho0);
-        let in_band = |i: usize| p.kind[i] != FLUID || (p.rho[i] >= lo && p.rho[i] <= hi);
+        let in_band = |i: usize| p.kind[i] != Kind::Fluid || (p.rho[i] >= lo && p.rho[i] <= hi);
         let ok = (0..p.len()).into_par_iter().all(|i| {
             p.x[i].iter().chain(p.v[i].iter()).chain(p.a[i].iter()).all(|v| v.is_finite())
                 && p.rho[i].is_finite()
@@ -435,14 +406,14 @@ impl<const D: usize> Simulation<D> {
         let p = &self.particles;
         let spec = &self.spec;
         let inside = (0..p.len()).into_par_iter().all(|i| {
-            p.kind[i] != FLUID
+            p.kind[i] != Kind::Fluid
                 || (0..D).all(|a| spec.periodic[a] || (p.x[i][a] >= spec.lo[a] && p.x[i][a] <= spec.hi[a]))
         });
         if inside {
             return Ok(());
         }
         for i in 0..p.len() {
-            if p.kind[i] != FLUID {
+            if p.kind[i] != Kind::Fluid {
                 continue;
             }
             for a in 0..D {
@@ -465,10 +436,10 @@ impl<const D: usize> Simulation<D> {
         let (mut ke, mut mom, mut dev, mut vmax) = (0.0, Vector::<D>::zeros(), 0.0f64, 0.0f64);
         let (mut nf, mut ni, mut held) = (0, 0, 0.0);
         for i in 0..p.len() {
-            if p.kind[i] == INLET {
+            if p.kind[i] == Kind::Inlet {
                 ni += 1;
             }
-            if p.kind[i] == FLUID {
+            if p.kind[i] == Kind::Fluid {
                 nf += 1;
                 held += p.m[i];
                 ke += 0.5 * p.m[i] * p.v[i].norm_squared();

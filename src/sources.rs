@@ -1,15 +1,15 @@
 //! Inflow nozzles, outflow removal and the mass bookkeeping, plus the sheet flux probes.
 //!
 //! A nozzle is a lattice of columns over its cross-section; each column holds `layers` buffer
-//! particles (kind INLET) upstream of the exit plane, moving at the column's speed with ρ0 and
+//! particles (`Kind::Inlet`) upstream of the exit plane, moving at the column's speed with ρ0 and
 //! zero pressure (a free jet's pressure), so the fluid downstream sees a continuous neighbour
 //! field. When a buffer particle crosses the exit plane it becomes fluid and a new one is laid
 //! `layers·dx` behind it: each column releases one particle per dx of travel, whatever Δt.
 //! Particle masses are set so the nozzle delivers exactly ρ0 V π d²/4 (3-D) or ρ0 V d (2-D).
 
 use crate::error::{Error, Result};
-use crate::grid::Vector;
-use crate::particles::{Particles, FLUID, INLET, POST_IMPINGEMENT};
+use crate::math::Vector;
+use crate::particles::{Kind, Particles, POST_IMPINGEMENT};
 use crate::scene::{OutflowShape, Profile, Scene};
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -186,7 +186,7 @@ impl<const D: usize> Sources<D> {
             for (off, v) in &columns {
                 for l in 0..layers {
                     let x = centre + off - dir * ((l as f64 + 0.5) * dx);
-                    particles.push_from(x, dir * *v, rho0, mass, INLET, (k + 1) as u16);
+                    particles.push_from(x, dir * *v, rho0, mass, Kind::Inlet, (k + 1) as u16);
                 }
             }
             nozzles.push(Nozzle {
@@ -214,7 +214,7 @@ impl<const D: usize> Sources<D> {
         };
         let mut balance = MassBalance::default();
         for i in 0..particles.len() {
-            if particles.kind[i] == FLUID {
+            if particles.kind[i] == Kind::Fluid {
                 balance.initial += particles.m[i];
                 balance.particles_initial += 1;
             }
@@ -279,12 +279,12 @@ impl<const D: usize> Sources<D> {
         let mut changed = false;
         let n = p.len();
         for i in 0..n {
-            if p.kind[i] != INLET {
+            if p.kind[i] != Kind::Inlet {
                 continue;
             }
             let nz = &mut self.nozzles[p.origin[i] as usize - 1];
             if (p.x[i] - nz.centre).dot(&nz.dir) >= 0.0 {
-                p.kind[i] = FLUID;
+                p.kind[i] = Kind::Fluid;
                 p.rho[i] = self.rho0;
                 p.rho_eval[i] = self.rho0;
                 nz.released += 1;
@@ -292,7 +292,7 @@ impl<const D: usize> Sources<D> {
                 self.balance.particles_in += 1;
                 let x = p.x[i] - nz.dir * (nz.layers as f64 * nz.mass_spacing);
                 let (v, m, o) = (p.v[i], p.m[i], p.origin[i]);
-                p.push_from(x, v, self.rho0, m, INLET, o);
+                p.push_from(x, v, self.rho0, m, Kind::Inlet, o);
                 changed = true;
             }
         }
@@ -301,7 +301,7 @@ impl<const D: usize> Sources<D> {
             self.keep.resize(p.len(), true);
             let mut removed = false;
             for i in 0..p.len() {
-                if p.kind[i] == FLUID && !region.contains(&p.x[i]) {
+                if p.kind[i] == Kind::Fluid && !region.contains(&p.x[i]) {
                     self.keep[i] = false;
                     self.balance.mass_out += p.m[i];
                     self.balance.particles_out += 1;

@@ -234,3 +234,17 @@ fn mutated_checkpoints_are_refused_without_panics() {
     assert_eq!(loaded, 0, "a mutated checkpoint loaded");
     let _ = std::fs::remove_dir_all(path.parent().unwrap());
 }
+
+#[test]
+fn a_particle_kind_outside_the_enum_is_refused() {
+    let (path, mut bytes) = saved_file("kind");
+    // The `kind` section: name length, name, element size 1, u64 count, then a byte a particle.
+    let tag = b"\x04kind\x01";
+    let at = bytes.windows(tag.len()).position(|w| w == tag).expect("a kind section") + tag.len() + 8;
+    assert_eq!(bytes[at], 0, "the first particle of the dam break is fluid");
+    bytes[at] = 7;
+    std::fs::write(&path, &bytes).unwrap();
+    let e = load_error(&path);
+    assert!(e.starts_with("checkpoint: "), "{e}");
+    assert!(e.contains("section `kind`: particle kind 7, expected 0 (fluid), 1 (wall) or 2 (nozzle buffer)"), "{e}");
+}

@@ -91,7 +91,7 @@ fn masses<const D: usize>(sim: &Simulation<D>) -> Vec<(u64, u64)> {
 
 fn run_box<const D: usize>(cells: usize, steps: usize, seed: u64) {
     let mut sim = Simulation::<D>::new(box_scene(D, cells)).expect("build");
-    assert_eq!(sim.particles.count(sphjet::particles::WALL), 0, "no walls in this scene");
+    assert_eq!(sim.particles.count(sphjet::particles::Kind::Wall), 0, "no walls in this scene");
     // Random velocities of up to 0.1 m/s per component (Mach ≤ 0.02 against c0 = 10 m/s),
     // with a non-zero mean, so the total momentum is not trivially zero.
     let mut rng = Rng(seed);

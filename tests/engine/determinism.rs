@@ -67,6 +67,6 @@ fn the_dam_break_moves_in_200_steps() {
     eprintln!("t = {:.4} s: {moved} particles moved > 10 um, max speed {vmax:.4} m/s", sim.time);
     // After ~9.6 ms the column has started to collapse (g t ≈ 0.09 m/s at the free corner;
     // most particles have moved by more than 10 µm).
-    let n_fluid = sim.particles.count(sphjet::particles::FLUID);
+    let n_fluid = sim.particles.count(sphjet::particles::Kind::Fluid);
     assert!(moved >= n_fluid / 2 && vmax > 0.05, "only {moved} of {n_fluid} particles moved, max speed {vmax}");
 }

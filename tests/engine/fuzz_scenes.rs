@@ -563,7 +563,20 @@ fn mutate_tree(rng: &mut Rng, tree: &mut toml::Value) {
     match (op, &mut *slot) {
         (1, toml::Value::Float(x)) => *slot = literal(&scaled(rng, *x)),
         (1, toml::Value::Integer(i)) => {
-            *slot = toml::Value::Integer(*rng.pick(&[0, -1, 1, 2, 3, 4, 11, 21, i64::MAX, i64::MIN, i.wrapping_add(1), i.wrapping_sub(1)]))
+            *slot = toml::Value::Integer(*rng.pick(&[
+                0,
+                -1,
+                1,
+                2,
+                3,
+                4,
+                11,
+                21,
+                i64::MAX,
+                i64::MIN,
+                i.wrapping_add(1),
+                i.wrapping_sub(1),
+            ]))
         }
         (2, toml::Value::Array(a)) => {
             if rng.chance(0.5) && !a.is_empty() {
@@ -914,7 +927,10 @@ fn walls_by_full_scan<const D: usize>(s: &Scene) -> Vec<[f64; D]> {
 fn walls_built<const D: usize>(s: &Scene) -> Vec<[f64; D]> {
     let eos = sphjet::model::Model::from_scene(s).eos;
     let p = builder::build::<D>(s, &eos).expect("builds");
-    (0..p.len()).filter(|&i| p.kind[i] == 1).map(|i| std::array::from_fn(|a| p.x[i][a])).collect()
+    (0..p.len())
+        .filter(|&i| p.kind[i] == sphjet::particles::Kind::Wall)
+        .map(|i| std::array::from_fn(|a| p.x[i][a]))
+        .collect()
 }
 
 /// The builder's wall lattice, which skips the interior, makes the same particles in the same

@@ -11,7 +11,9 @@ fn sim(set: &[(&str, &str)]) -> Simulation<2> {
 
 /// Index of a fluid particle in the middle of the column.
 fn fluid_index(s: &Simulation<2>) -> usize {
-    (0..s.n_particles()).find(|&i| s.particles.kind[i] == 0 && s.particles.x[i][1] > 0.1).unwrap()
+    (0..s.n_particles())
+        .find(|&i| s.particles.kind[i] == sphjet::particles::Kind::Fluid && s.particles.x[i][1] > 0.1)
+        .unwrap()
 }
 
 fn trip(s: &mut Simulation<2>) -> String {

@@ -2,7 +2,7 @@
 //! its t_end of 1 s: the pressure grows linearly with depth at ρ0 |g| and the column stays at
 //! rest.
 
-use sphjet::particles::FLUID;
+use sphjet::particles::Kind;
 use sphjet::Simulation;
 
 #[test]
@@ -17,7 +17,7 @@ fn pressure_gradient_and_spurious_velocity_after_settling() {
     assert!((sim.time - t_end).abs() < 1e-12, "stopped at t = {} instead of {t_end}", sim.time);
 
     let p = &sim.particles;
-    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == FLUID).collect();
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
     // Least-squares fit p = a + b·depth over all fluid particles.
     let n = fluid.len() as f64;
     let (mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0);

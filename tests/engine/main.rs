@@ -9,6 +9,7 @@ mod fuzz_scenes;
 mod guards;
 mod hydrostatic;
 mod kernels;
+mod layout;
 mod neighbors;
 mod pairs;
 mod run;

@@ -3,9 +3,11 @@
 //! round-off on walls, periodic boxes, nozzles and a sparse grid, with every term on and with
 //! pressure alone; and bit-identical for any thread count.
 
-use sphjet::grid::Vector;
 use sphjet::kernel::{CubicSpline, Kernel};
-use sphjet::physics::{force_pass, force_pass_gather, PairConstants, TermSet, Terms};
+use sphjet::math::Vector;
+use sphjet::pairs::force_pass_pairs;
+use sphjet::physics::force_pass_gather;
+use sphjet::terms::{PairConstants, TermSet, Terms};
 use sphjet::Simulation;
 
 type Rates<const D: usize> = (Vec<Vector<D>>, Vec<f64>, Vec<Vector<D>>);
@@ -41,7 +43,7 @@ fn rates<T: TermSet, const D: usize>(s: &Simulation<D>, pairs: bool) -> Rates<D>
     let n = s.particles.len();
     let (mut a, mut drho, mut xs) = (vec![Vector::<D>::zeros(); n], vec![0.0; n], vec![Vector::<D>::zeros(); n]);
     if pairs {
-        force_pass::<CubicSpline, T, D>(&c, k, &s.grid, &s.particles, &mut a, &mut drho, &mut xs);
+        force_pass_pairs::<CubicSpline, T, D>(&c, k, &s.grid, &s.particles, &mut a, &mut drho, &mut xs);
     } else {
         force_pass_gather::<CubicSpline, T, D>(&c, k, &s.grid, &s.particles, &mut a, &mut drho, &mut xs);
     }
@@ -65,7 +67,7 @@ fn rel_diff<const D: usize>(x: &Rates<D>, y: &Rates<D>) -> [f64; 3] {
 fn agree<const D: usize>(name: &str, s: &Simulation<D>) {
     type All = Terms<true, true, true, true, true>;
     type Pressure = Terms<false, false, false, false, false>;
-    let fluid = s.particles.kind.iter().filter(|&&k| k == sphjet::particles::FLUID).count();
+    let fluid = s.particles.kind.iter().filter(|&&k| k == sphjet::particles::Kind::Fluid).count();
     assert!(fluid > 50, "{name}: only {fluid} fluid particles");
     for (label, d) in [
         ("all terms", rel_diff(&rates::<All, D>(s, true), &rates::<All, D>(s, false))),

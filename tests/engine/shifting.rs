@@ -2,7 +2,7 @@
 //! regions (so a disordered lattice relaxes), leaves free-surface particles alone, and carries
 //! the convective correction (u_s·∇)v of the relative motion.
 
-use sphjet::grid::Vector;
+use sphjet::math::Vector;
 use sphjet::{Scene, Simulation};
 
 fn ov(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
@@ -55,7 +55,7 @@ fn jitter(i: usize) -> Vector<2> {
 fn lattice_gets_no_shift() {
     let s = box_at_rest(true);
     let p = &s.particles;
-    let max = p.xsph.iter().map(|u| u.norm()).fold(0.0, f64::max);
+    let max = p.drift.iter().map(|u| u.norm()).fold(0.0, f64::max);
     // U = 1 m/s: a shift velocity of 1e-10 U is round-off on a perfect lattice.
     assert!(max < 1e-10, "max |u_s| on the lattice = {max:e}");
 }
@@ -75,7 +75,7 @@ fn shift_points_away_from_a_crowded_neighbour_and_relaxes_disorder() {
     s.evaluate().unwrap();
     let p = &s.particles;
     let find = |id| p.id.iter().position(|&k| k == id).unwrap();
-    let (ui, ur) = (p.xsph[find(id_i)], p.xsph[find(id_r)]);
+    let (ui, ur) = (p.drift[find(id_i)], p.drift[find(id_r)]);
     assert!(ui[0] < 0.0 && ur[0] > 0.0, "the pair should be pushed apart: u_i = {ui:?}, u_right = {ur:?}");
     assert!(ui[1].abs() < 1e-3 * ui[0].abs(), "a shift along x only, by symmetry: {ui:?}");
 
@@ -88,10 +88,10 @@ fn shift_points_away_from_a_crowded_neighbour_and_relaxes_disorder() {
     let before = disorder(&s);
     // Pseudo-time step: at most 0.05 Δx per move.
     for _ in 0..40 {
-        let umax = s.particles.xsph.iter().map(|u| u.norm()).fold(0.0, f64::max);
+        let umax = s.particles.drift.iter().map(|u| u.norm()).fold(0.0, f64::max);
         let tau = 0.05 * dx / umax;
         for k in 0..s.particles.len() {
-            let u = s.particles.xsph[k];
+            let u = s.particles.drift[k];
             s.particles.x[k] += u * tau;
             for a in 0..2 {
                 s.particles.x[k][a] = s.particles.x[k][a].rem_euclid(1.0);
@@ -125,7 +125,7 @@ fn free_surface_particles_are_not_shifted() {
             .fold((Vector::<2>::repeat(f64::MAX), Vector::<2>::repeat(f64::MIN)), |(l, h), x| (l.inf(x), h.sup(x)));
     let h = s.model.h;
     let (mut edge, mut inner) = (0, 0);
-    for (x, u) in p.x.iter().zip(&p.xsph) {
+    for (x, u) in p.x.iter().zip(&p.drift) {
         let d = (x - lo).min().min((hi - x).min());
         if d < 0.5 * s.model.dx {
             assert_eq!(u.norm(), 0.0, "surface particle at {x:?} shifted by {u:?}");
@@ -161,7 +161,7 @@ fn shifted_particles_carry_the_convective_correction() {
         s.evaluate().unwrap();
         let p = &s.particles;
         let k = p.id.iter().position(|&q| q == id).unwrap();
-        (p.a[k], p.xsph[k])
+        (p.a[k], p.drift[k])
     };
     let (a_off, _) = rates(false);
     let (a_on, us) = rates(true);

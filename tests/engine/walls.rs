@@ -2,7 +2,7 @@
 //! no-slip walls give the analytic steady profiles of plane Poiseuille and Couette flow
 //! (Morris, Fox & Zhu 1997).
 
-use sphjet::particles::{FLUID, WALL};
+use sphjet::particles::Kind;
 use sphjet::Simulation;
 
 /// dam-break-2d to t = 0.6 s (surge, impact on the far wall at t ≈ 0.35 s, run-up and
@@ -17,7 +17,7 @@ fn dam_break_fluid_stays_inside_the_tank() {
     // The first wall layer really is where the test says (so the bounds test the walls).
     {
         let p = &sim.particles;
-        let walls: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == WALL).collect();
+        let walls: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Wall).collect();
         let min_x = walls.iter().map(|&i| p.x[i][0]).fold(f64::INFINITY, f64::min);
         let inner_left = walls
             .iter()
@@ -49,7 +49,7 @@ fn dam_break_fluid_stays_inside_the_tank() {
     sim.run_until(0.6, Some(100_000), |s| {
         let p = &s.particles;
         for i in 0..p.len() {
-            if p.kind[i] != FLUID {
+            if p.kind[i] != Kind::Fluid {
                 continue;
             }
             let x = p.x[i];
@@ -85,7 +85,7 @@ fn profile_error(sim: &Simulation<2>, exact: impl Fn(f64) -> f64) -> (f64, f64) 
     let p = &sim.particles;
     let (mut num, mut den, mut vy_max) = (0.0, 0.0, 0.0f64);
     for i in 0..p.len() {
-        if p.kind[i] != FLUID {
+        if p.kind[i] != Kind::Fluid {
             continue;
         }
         let u = exact(p.x[i][1]);
