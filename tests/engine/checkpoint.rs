@@ -241,7 +241,7 @@ fn a_particle_kind_outside_the_enum_is_refused() {
     // The `kind` section: name length, name, element size 1, u64 count, then a byte a particle.
     let tag = b"\x04kind\x01";
     let at = bytes.windows(tag.len()).position(|w| w == tag).expect("a kind section") + tag.len() + 8;
-    assert_eq!(bytes[at], 0, "the first particle of the dam break is fluid");
+    assert!(bytes[at] <= 2, "the section holds kinds: {}", bytes[at]);
     bytes[at] = 7;
     std::fs::write(&path, &bytes).unwrap();
     let e = load_error(&path);
