@@ -122,7 +122,7 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: b
             add_pair_terms::<T, D>(c, &pair, &own_i, &side_j, &mut acc_i);
         }
         if fluid_j {
-            let mut acc_j = Rates::default();
+            let mut acc_j = Rates::identity();
             add_pair_terms::<T, D>(c, &pair.mirrored(), &side_j, &own_i, &mut acc_j);
             // SAFETY: j's outputs are this slab pair's alone (the caller's contract).
             unsafe { out.add::<T>(j, &acc_j) };

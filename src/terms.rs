@@ -170,6 +170,15 @@ impl<const D: usize> Default for Rates<D> {
         Self { a: Vector::zeros(), drho: 0.0, drift: Vector::zeros() }
     }
 }
+impl<const D: usize> Rates<D> {
+    /// −0.0 everywhere, the exact additive identity (−0 + x = x for every x, where +0 + −0
+    /// is +0): a sum started here costs no addition for its first term, which the compiler
+    /// may not drop from a sum started at +0.
+    #[inline(always)]
+    pub fn identity() -> Self {
+        Self { a: Vector::repeat(-0.0), drho: -0.0, drift: Vector::repeat(-0.0) }
+    }
+}
 
 /// One particle of a pair, as the terms read it. Fields of disabled terms are zero.
 #[derive(Clone, Copy)]
@@ -263,6 +272,9 @@ pub struct Pair<const D: usize> {
     pub pi_visc: f64,
     /// Morris factor r² F/(r² + 0.01h²).
     pub morris: f64,
+    /// ρ0 g·x/c0² (density diffusion only): the hydrostatic part of ρ_other − ρ_own, with
+    /// the sign of x.
+    pub hydrostatic_drho: f64,
     /// XSPH weight W/ρ̄ of a fluid pair (zero otherwise).
     pub xsph_w: f64,
 }
@@ -295,15 +307,17 @@ impl<const D: usize> Pair<D> {
             stress,
             pi_visc,
             morris: r2 * fw / (r2 + c.visc_reg),
+            hydrostatic_drho: if T::DIFFUSION { c.hydrostatic_drho.dot(&x) } else { 0.0 },
             xsph_w,
         }
     }
 
     /// The same pair seen from the other particle: x_ji = −x_ij, ∇_j W = −∇_i W,
-    /// v_ji = −v_ij; the symmetric parts are shared, not recomputed.
+    /// v_ji = −v_ij (and the hydrostatic step changes sign); the symmetric parts are shared,
+    /// not recomputed.
     #[inline(always)]
     pub fn mirrored(&self) -> Self {
-        Pair { x: -self.x, grad_w: -self.grad_w, v: -self.v, ..*self }
+        Pair { x: -self.x, grad_w: -self.grad_w, v: -self.v, hydrostatic_drho: -self.hydrostatic_drho, ..*self }
     }
 }
 
@@ -349,7 +363,7 @@ pub fn continuity<const D: usize>(pair: &Pair<D>, other: &Side<D>) -> f64 {
 /// not diffused.
 #[inline(always)]
 pub fn density_diffusion<const D: usize>(c: &PairConstants<D>, pair: &Pair<D>, own: &Side<D>, other: &Side<D>) -> f64 {
-    let d = other.rho - own.rho + c.hydrostatic_drho.dot(&pair.x);
+    let d = other.rho - own.rho + pair.hydrostatic_drho;
     -(c.diffusion * d * pair.r2 * pair.fw / (pair.r2 + c.eps_h2) * other.m / other.rho)
 }
 
