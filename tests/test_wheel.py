@@ -40,7 +40,13 @@ def installed(wheel, tmp_path_factory):
     venv = tmp_path_factory.mktemp("venv") / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=600)
     python = venv / "bin" / "python"
-    subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", str(wheel)], check=True, timeout=600)
+    # --ignore-installed: the system site-packages (seen for numpy and meshio) may hold an
+    # sphjet of the same version, which pip would otherwise take as already installed.
+    subprocess.run(
+        [str(python), "-m", "pip", "install", "--quiet", "--no-deps", "--ignore-installed", str(wheel)],
+        check=True,
+        timeout=600,
+    )
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV", "SPHJET_DATA_DIR")}
     return python, venv / "bin" / "sphjet", env
 
