@@ -204,7 +204,10 @@ fn run(args: RunArgs, threads: usize) -> Result<()> {
                 None => {}
             }
             let steps = with_sim!(&sim, s => s.n_steps);
-            report(format_args!("sphjet: resuming {} at step {steps}", folder.dir().join(crate::checkpoint::FILE_NAME).display()));
+            report(format_args!(
+                "sphjet: resuming {} at step {steps}",
+                folder.dir().join(crate::checkpoint::FILE_NAME).display()
+            ));
             remember_output(folder.dir());
             (sim, folder)
         }
@@ -224,13 +227,7 @@ fn run(args: RunArgs, threads: usize) -> Result<()> {
             (sim, folder)
         }
     };
-    let opts = RunOptions {
-        t_end: sim.scene().time.t_end,
-        max_steps,
-        threads,
-        checkpoint_every,
-        progress_bar: true,
-    };
+    let opts = RunOptions { t_end: sim.scene().time.t_end, max_steps, threads, checkpoint_every, progress_bar: true };
     let mut poll = |_time: f64| if INTERRUPTED.load(Ordering::SeqCst) { Control::Stop } else { Control::Continue };
     match with_sim!(&mut sim, s => drive(s, Some(&mut folder), &opts, &mut poll))? {
         Outcome::Completed => Ok(()),

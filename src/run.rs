@@ -209,7 +209,10 @@ impl Folder {
             Some(at) if at < good_steps => checkpoint::load_as::<D>(&self.checkpoint)?.0,
             _ => Simulation::<D>::new(failed.scene.clone())?,
         };
-        report(format_args!("sphjet: replaying steps {} to {good_steps} to checkpoint the last good state", sim.n_steps));
+        report(format_args!(
+            "sphjet: replaying steps {} to {good_steps} to checkpoint the last good state",
+            sim.n_steps
+        ));
         while sim.n_steps < good_steps {
             sim.step_to(t_end)?;
         }
@@ -270,7 +273,8 @@ pub fn drive<const D: usize>(
     between: &mut dyn FnMut(f64) -> Control,
 ) -> Result<Outcome> {
     let t_end = opts.t_end;
-    let mut schedule = folder.as_deref().map(|f| Schedule::new(sim.time, opts.checkpoint_every.unwrap_or(f.output.interval)));
+    let mut schedule =
+        folder.as_deref().map(|f| Schedule::new(sim.time, opts.checkpoint_every.unwrap_or(f.output.interval)));
     if let Some(f) = folder.as_deref_mut() {
         f.started = Instant::now();
         // A resumed folder already holds the frame of its checkpoint's state.

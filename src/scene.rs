@@ -570,8 +570,9 @@ pub fn scene_source(name_or_path: &str) -> Result<(String, String)> {
     let path = std::path::Path::new(name_or_path);
     if path.is_file() || name_or_path.ends_with(".toml") || name_or_path.contains('/') {
         let bytes = std::fs::read(path).map_err(|e| Error::io(name_or_path, e))?;
-        let text = String::from_utf8(bytes)
-            .map_err(|_| Error::input("scene", format!("{} is not UTF-8 text; expected a TOML scene file", printable(name_or_path))))?;
+        let text = String::from_utf8(bytes).map_err(|_| {
+            Error::input("scene", format!("{} is not UTF-8 text; expected a TOML scene file", printable(name_or_path)))
+        })?;
         return Ok((name_or_path.to_string(), text));
     }
     let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();

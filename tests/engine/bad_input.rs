@@ -144,7 +144,10 @@ fn type_errors_speak_the_scene_language() {
     // Unclosed lists and tables are named as such, not read as text.
     let (f, m) = override_err("dam-break-2d", "gravity", "[0,-9.81");
     assert_eq!(f, "gravity");
-    assert!(m.starts_with("expected a list such as [0.0, -9.81] (check its brackets and commas), got `[0,-9.81`"), "{m}");
+    assert!(
+        m.starts_with("expected a list such as [0.0, -9.81] (check its brackets and commas), got `[0,-9.81`"),
+        "{m}"
+    );
     let (f, m) = override_err("dam-break-2d", "terms.xsph", "{ enabled = true");
     assert_eq!(f, "terms.xsph");
     assert!(m.contains("inline table"), "{m}");
@@ -155,7 +158,14 @@ fn type_errors_speak_the_scene_language() {
     // A huge number is quoted in exponent form, not as 301 digits.
     let (f, m) = override_err("dam-break-2d", "dx", "1e300");
     assert!(m.contains("1e300") && m.len() < 200, "{f}: {m}");
-    for (k, v) in [("dx", "abc"), ("dim", "2.5"), ("gravity", "9.81"), ("kernel", "quintic"), ("walls.layers", "-2"), ("time", "1")] {
+    for (k, v) in [
+        ("dx", "abc"),
+        ("dim", "2.5"),
+        ("gravity", "9.81"),
+        ("kernel", "quintic"),
+        ("walls.layers", "-2"),
+        ("time", "1"),
+    ] {
         let (_, m) = override_err("dam-break-2d", k, v);
         for w in RUST_WORDS {
             assert!(!m.contains(w), "{k}={v}: {m:?} contains `{w}`");
@@ -525,6 +535,9 @@ fn scene_names_are_plain_file_names() {
         assert!(m.starts_with("expected a plain file name"), "name = {bad:?}: {m}");
     }
     for good in ["my-run", "run_2.5", "Sprühnebel", "a b"] {
-        assert!(Scene::load("dam-break-2d", &set("name", &toml::Value::String(good.into()).to_string())).is_ok(), "{good}");
+        assert!(
+            Scene::load("dam-break-2d", &set("name", &toml::Value::String(good.into()).to_string())).is_ok(),
+            "{good}"
+        );
     }
 }

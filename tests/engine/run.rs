@@ -54,7 +54,10 @@ fn a_stopped_run_resumed_from_its_folder_ends_as_an_unstopped_one() {
 
     let mut folder = Folder::create(&straight, &scene, false).unwrap();
     let mut a = Simulation::<2>::new(scene.clone()).unwrap();
-    assert_eq!(drive(&mut a, Some(&mut folder), &options(t_end), &mut |_| Control::Continue).unwrap(), Outcome::Completed);
+    assert_eq!(
+        drive(&mut a, Some(&mut folder), &options(t_end), &mut |_| Control::Continue).unwrap(),
+        Outcome::Completed
+    );
 
     let mut folder = Folder::create(&stopped, &scene, false).unwrap();
     let mut b = Simulation::<2>::new(scene).unwrap();
@@ -70,7 +73,10 @@ fn a_stopped_run_resumed_from_its_folder_ends_as_an_unstopped_one() {
     let (sim, mut folder) = Folder::resume(&stopped).unwrap();
     let AnySimulation::D2(mut c) = sim else { panic!("a 2-D checkpoint") };
     assert_eq!((c.n_steps, c.time), (b.n_steps, b.time));
-    assert_eq!(drive(&mut c, Some(&mut folder), &options(t_end), &mut |_| Control::Continue).unwrap(), Outcome::Completed);
+    assert_eq!(
+        drive(&mut c, Some(&mut folder), &options(t_end), &mut |_| Control::Continue).unwrap(),
+        Outcome::Completed
+    );
     assert_eq!((c.n_steps, c.time.to_bits()), (a.n_steps, a.time.to_bits()));
     assert_eq!(c.particles.id, a.particles.id);
     assert!(c.particles.x.iter().zip(&a.particles.x).all(|(p, q)| p == q), "positions differ");
