@@ -40,6 +40,13 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
         args: Vec<String>,
     },
+    /// Run a sweep file's runs as Dask tasks (run by the `sphjet` console script of the Python
+    /// package; `sphjet sweep --help` lists its options).
+    #[command(disable_help_flag = true)]
+    Sweep {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
+        args: Vec<String>,
+    },
 }
 
 /// The arguments of `sphjet run`.
@@ -132,6 +139,10 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Validate { .. } => Err(Error::input(
             "validate",
             "the validation suite is Python: run it with the `sphjet` console script of the Python package (pip install .)",
+        )),
+        Command::Sweep { .. } => Err(Error::input(
+            "sweep",
+            "sweeps run on Dask, from Python: run them with the `sphjet` console script of the Python package (pip install .)",
         )),
         Command::Run(args) => {
             if let Some(t) = args.checkpoint_every {

@@ -18,7 +18,7 @@ from . import _core
 from ._core import SimulationError, scene_descriptions, scenes, show_scene
 from .post import post_process
 
-__all__ = ["Simulation", "SimulationError", "scenes", "scene_descriptions", "show_scene", "__version__"]
+__all__ = ["Simulation", "SimulationError", "scenes", "scene_descriptions", "show_scene", "sweep", "__version__"]
 __version__: str = _core.__version__
 
 
@@ -69,6 +69,14 @@ class Simulation(_core.Simulation):
             raise
         if out is not None:
             post_process(out)
+
+
+def sweep(spec, out="out/sweep", client=None, **options):
+    """Run a sweep file (a path, or the same as a dict) on Dask and return its results table
+    (a pandas DataFrame); see ``sphjet.sweeps.api.sweep`` for the options."""
+    from .sweeps import sweep as run_sweep
+
+    return run_sweep(spec, out=out, client=client, **options)
 
 
 def _post_process_quietly(out: str | PathLike) -> None:

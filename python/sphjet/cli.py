@@ -1,7 +1,8 @@
 """The ``sphjet`` console script: the Rust command-line runner (``sphjet._core.cli_main``),
 then, after ``sphjet run``, ``sphjet.post.post_process`` on the run's folder (the jets
-diagnostics for runs with flux probes), as ``Simulation.run(out=...)`` does. ``validate``
-(listed in the Rust CLI's help) is Python: it goes to ``sphjet.validation``."""
+diagnostics for runs with flux probes), as ``Simulation.run(out=...)`` does. ``validate`` and
+``sweep`` (listed in the Rust CLI's help) are Python: they go to ``sphjet.validation`` and
+``sphjet.sweeps``."""
 
 from __future__ import annotations
 
@@ -27,6 +28,10 @@ def _restore_python_signals() -> None:
 def _main(args: list[str]) -> int:
     if args[:1] == ["validate"]:
         return validate_main(args[1:])
+    if args[:1] == ["sweep"] or args[:2] == ["help", "sweep"]:
+        from .sweeps.cli import main as sweep_main
+
+        return sweep_main(args[1:] if args[0] == "sweep" else ["--help"])
     if args[:2] == ["help", "validate"]:
         return validate_main(["--help"])
     code = _core.cli_main(["sphjet", *args])
