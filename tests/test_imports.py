@@ -15,10 +15,11 @@ DEFERRED = {
     ("sphjet.analysis.jets", "load_run"): "meshio and the XML parser only when a run's frames are read",
     ("sphjet", "sweep"): "dask, distributed and pandas (0.8 s to import) only when a sweep runs",
     ("sphjet.cli", "_main"): "dask, distributed and pandas only for `sphjet sweep`",
+    ("sphjet.validation.cli", "_runs"): "dask and distributed only for `validate --workers/--scheduler`",
 }
 
 # sphjet.validation, bottom up: a module may import only those before it.
-VALIDATION_LAYERS = ["exact", "measures", "references", "results", "capillary", "cases", "stability", "claims", "plots", "report", "cli", "__main__"]
+VALIDATION_LAYERS = ["exact", "measures", "references", "results", "capillary", "cases", "stability", "claims", "parallel", "plots", "report", "cli", "__main__"]
 
 
 def module_name(path: Path) -> str:

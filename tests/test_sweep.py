@@ -242,3 +242,27 @@ def test_a_separately_started_scheduler_gives_the_local_clusters_table(tmp_path)
     a = pd.read_parquet(tmp_path / "local" / "results.parquet")[cols]
     b = pd.read_parquet(tmp_path / "remote" / "results.parquet")[cols]
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_validate_on_workers_gives_the_serial_errors(tmp_path):
+    args = ["validate", "poiseuille", "hydrostatic", "--quick"]
+    serial = subprocess.run(sphjet_cmd(*args, "--out", str(tmp_path / "serial")), capture_output=True, text=True, timeout=300)
+    dist = subprocess.run(sphjet_cmd(*args, "--out", str(tmp_path / "dist"), "--workers", "2"), capture_output=True, text=True, timeout=300)
+    assert serial.returncode == 0 and dist.returncode == 0, serial.stderr + dist.stderr
+    assert "local cluster of 2 workers" in dist.stdout
+    a = json.loads((tmp_path / "serial" / "results.json").read_text())
+    b = json.loads((tmp_path / "dist" / "results.json").read_text())
+    assert [(r["case"], r["resolution"]) for r in a] == [(r["case"], r["resolution"]) for r in b]
+    for x, y in zip(a, b):
+        assert {k: v for k, v in x.items() if k not in ("wall_seconds", "particle_steps_per_second", "threads")} == {k: v for k, v in y.items() if k not in ("wall_seconds", "particle_steps_per_second", "threads")}
+        assert y["threads"] == 1
+
+
+def test_sweep_plot_draws_a_collected_value_against_a_swept_key(tmp_path):
+    from sphjet.plots import sweep_plot
+
+    df = pd.DataFrame({"dx": [0.01, 0.02, 0.01, 0.02], "p0_factor": [10, 10, 100, 100], "status": ["completed"] * 4, "n_steps": [5, 3, 9, 6]})
+    path = sweep_plot(df, "dx", "n_steps", tmp_path / "p.png", hue="p0_factor")
+    assert path.stat().st_size > 1000
+    with pytest.raises(ValueError, match="no column `speed`"):
+        sweep_plot(df, "speed", "n_steps", tmp_path / "q.png")

@@ -124,3 +124,31 @@ def speed_error_plot(records, path, title):
     ax.set_title(title)
     _save(fig, path)
     plt.close(fig)
+
+
+def sweep_plot(table, x, y, path, hue=None, title="", logx=False, logy=False):
+    """A collected value ``y`` against a swept key ``x`` from a sweep's results table (a
+    pandas DataFrame, as ``sphjet.sweep`` returns it), one line per value of ``hue``;
+    only completed runs. Written to ``path`` (PNG)."""
+    for col in (x, y, hue):
+        if col is not None and col not in table.columns:
+            raise ValueError(f"sweep_plot: no column `{col}` in the table; expected one of {', '.join(map(str, table.columns))}")
+    done = table[table["status"] == "completed"] if "status" in table.columns else table
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
+    groups = [(None, done)] if hue is None else list(done.groupby(hue, sort=True))
+    for key, g in groups:
+        g = g.sort_values(x)
+        ax.plot(g[x], g[y], "o-", label=None if hue is None else f"{hue} = {key}")
+    if logx:
+        ax.set_xscale("log")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    if hue is not None:
+        ax.legend(fontsize=8)
+    ax.set_title(title or f"{y} against {x}")
+    _save(fig, path)
+    plt.close(fig)
+    return path

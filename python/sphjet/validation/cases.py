@@ -398,18 +398,30 @@ CASES: dict[str, Case] = {
 }
 
 
+def ladder(name, quick=False):
+    """The resolutions of a case's ladder (``quick``: the two coarsest)."""
+    return CASES[name].ladder[:2] if quick else CASES[name].ladder
+
+
+def run_rung(name, res):
+    """One rung of a case: its record (a task of its own under ``validate --workers``)."""
+    return CASES[name].function(res)
+
+
+def rung_line(name, rec):
+    """The log line of one rung."""
+    return (
+        f"  {name:15s} res {rec['resolution']:4d}  N {rec['n_particles']:6d}  steps {rec['n_steps']:7d}  "
+        f"{rec['wall_seconds']:7.2f} s  error {rec['error']:.4g}"
+    )
+
+
 def run_case(name, quick=False, log=print):
-    """The records of one case over its ladder (``quick``: the two coarsest rungs)."""
-    case = CASES[name]
-    ladder = case.ladder[:2] if quick else case.ladder
+    """The records of one case over its ladder, one rung after another."""
     recs = []
-    for res in ladder:
-        rec = case.function(res)
-        recs.append(rec)
-        log(
-            f"  {name:15s} res {res:4d}  N {rec['n_particles']:6d}  steps {rec['n_steps']:7d}  "
-            f"{rec['wall_seconds']:7.2f} s  error {rec['error']:.4g}"
-        )
+    for res in ladder(name, quick):
+        recs.append(run_rung(name, res))
+        log(rung_line(name, recs[-1]))
     return recs
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from .cases import CASES, case_summary, run_case
@@ -60,13 +61,12 @@ def update(args) -> int:
     t_start = time.perf_counter()
     info, plots = run["summary"]["info"], run["summary"].get("plots", {})
     _log(f"sphjet validate --update: {', '.join(args.cases)}; {machine()['cpu']}, {threads()} threads")
-    new = []
-    for name in cases:
-        _log(f"{name}:")
-        new += run_case(name, quick=False, log=_log)
+    with _runs(args) as runs:
+        new = [r for _, recs in runs.cases(cases, quick=False) for r in recs]
+        if stab_scenes:
+            _log("stability matrix:")
+            rerun = runs.stability(scenes=stab_scenes)
     if stab_scenes:
-        _log("stability matrix:")
-        rerun = run_stability(log=_log, scenes=stab_scenes)
         stability = [r for r in run["stability"] if r["scene"] not in stab_scenes] + rerun
         stability.sort(key=lambda r: STABILITY_SCENES.index(r["scene"]))
         write_json(out / "stability.json", stability)
@@ -104,6 +104,31 @@ def report_only(args) -> int:
     return 0
 
 
+class Serial:
+    """The rungs one after another in this process."""
+
+    def cases(self, names, quick):
+        """(case, records) as each case's ladder ends."""
+        for name in names:
+            _log(f"{name}:")
+            yield name, run_case(name, quick=quick, log=_log)
+
+    def stability(self, quick=False, scenes=STABILITY_SCENES):
+        return run_stability(quick=quick, log=_log, scenes=scenes)
+
+
+@contextmanager
+def _runs(args):
+    """Serial, or the rungs as Dask tasks with --workers/--scheduler."""
+    if args.workers is None and args.scheduler is None:
+        yield Serial()
+        return
+    from .parallel import runner
+
+    with runner(args.workers, args.scheduler, _log) as r:
+        yield r
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="sphjet validate",
@@ -117,6 +142,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--stability", action="store_true", help="run the stability matrix and the two paper claims (part of the full run)")
     ap.add_argument("--out", default="out/validation", help="output folder (default out/validation)")
     ap.add_argument("--docs", metavar="DIR", default=None, help="also write DIR/validation.md and its figures in DIR/validation/ (default: write nothing outside --out)")
+    ap.add_argument("--workers", type=int, default=None, metavar="N", help="run the rungs as Dask tasks on a local cluster of N worker processes (errors unchanged; wall times are of runs sharing the machine)")
+    ap.add_argument("--scheduler", metavar="ADDRESS", default=None, help="run the rungs as Dask tasks on the existing scheduler at ADDRESS (tcp://HOST:PORT)")
     ap.add_argument("--strict", action="store_true", help="exit with status 1 when a case misses its bound at its finest resolution")
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument(
@@ -131,6 +158,9 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    if args.workers is not None and (args.workers < 1 or args.scheduler is not None):
+        print("sphjet validate --workers: expected a whole number >= 1, and not with --scheduler (its cluster has its own workers)", file=sys.stderr)
+        return 2
     if args.report_only and not args.docs:
         print("sphjet validate --report-only: needs --docs DIR (where validation.md goes)", file=sys.stderr)
         return 2
@@ -154,19 +184,18 @@ def main(argv: list[str] | None = None) -> int:
     info = {"command": "sphjet validate " + " ".join(argv if argv is not None else sys.argv[1:]), "machine": machine()}
     _log(f"sphjet validate: {info['machine']['cpu']}, {info['machine']['cores']} cores, {threads()} threads")
     records, summaries = [], {}
-    for name in names:
-        _log(f"{name}:")
-        recs = run_case(name, quick=args.quick, log=_log)
-        records += recs
-        summaries[name] = case_summary(name, recs)
-        write_json(out / "results.json", records)
-    write_json(out / "results.json", records)
-    plots = {name: case_plots(name, [r for r in records if r["case"] == name], summaries[name], out) for name in summaries}
     stability = claims = None
+    with _runs(args) as runs:
+        for name, recs in runs.cases(names, quick=args.quick):
+            records += recs
+            summaries[name] = case_summary(name, recs)
+            write_json(out / "results.json", records)
+        if do_stability:
+            _log("stability matrix:")
+            stability = runs.stability(quick=args.quick)
+            write_json(out / "stability.json", stability)
+    plots = {name: case_plots(name, [r for r in records if r["case"] == name], summaries[name], out) for name in summaries}
     if do_stability:
-        _log("stability matrix:")
-        stability = run_stability(quick=args.quick, log=_log)
-        write_json(out / "stability.json", stability)
         if not args.quick:
             claims = run_claims(out / "runs", log=_log)
             write_json(out / "claims.json", claims)

@@ -296,22 +296,36 @@ def _stability_run(scene, factors, label):
 STABILITY_SCENES = ["dam-break", "taylor-green", "spinning-disc"]
 
 
-def run_stability(quick=False, log=print, scenes=STABILITY_SCENES):
-    """Records of the design on each scene (``quick``: its first two runs, the scene's and the paper's settings)."""
+def stability_runs(quick=False, scenes=STABILITY_SCENES):
+    """The (scene, design run) pairs of the matrix (``quick``: each scene's first two runs,
+    the scene's and the paper's settings)."""
     design = stability_design()
     if quick:
         design = design[:2]
-    out = []
-    for scene in scenes:
-        for run in design:
-            rec = _stability_run(scene, run["factors"], run["label"])
-            if "l9_row" in run:
-                rec["l9_row"] = run["l9_row"]
-            out.append(rec)
-            when = f" at step {rec['fail_step']}, t = {rec['fail_time']:.4g} s" if rec["fail_step"] is not None else ""
-            log(
-                f"  {scene:13s} {run['label']:18s} {rec['status']}{when}  {rec['wall_seconds']:6.2f} s  "
-                f"dρ max {rec['density_noise_max']:.3g}  disorder {rec['nn_cv']:.3g}  energy {rec['energy_drift']:+.3g}"
-            )
-    return out
+    return [(scene, run) for scene in scenes for run in design]
 
+
+def stability_rung(scene, run):
+    """One run of the matrix: its record (a task of its own under ``validate --workers``)."""
+    rec = _stability_run(scene, run["factors"], run["label"])
+    if "l9_row" in run:
+        rec["l9_row"] = run["l9_row"]
+    return rec
+
+
+def stability_line(rec):
+    """The log line of one stability run."""
+    when = f" at step {rec['fail_step']}, t = {rec['fail_time']:.4g} s" if rec["fail_step"] is not None else ""
+    return (
+        f"  {rec['scene']:13s} {rec['label']:18s} {rec['status']}{when}  {rec['wall_seconds']:6.2f} s  "
+        f"dρ max {rec['density_noise_max']:.3g}  disorder {rec['nn_cv']:.3g}  energy {rec['energy_drift']:+.3g}"
+    )
+
+
+def run_stability(quick=False, log=print, scenes=STABILITY_SCENES):
+    """Records of the design on each scene, one run after another."""
+    out = []
+    for scene, run in stability_runs(quick, scenes):
+        out.append(stability_rung(scene, run))
+        log(stability_line(out[-1]))
+    return out
