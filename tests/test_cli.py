@@ -176,8 +176,12 @@ def test_a_checkpoint_or_binary_file_given_as_a_scene_says_what_it_is(run_cli, t
     one_error_line(run_cli("run", str(blob)), "scene: ", "is not UTF-8 text")
 
 
-def test_help_lists_validate(run_cli):
+def test_help_lists_validate_and_sweep(run_cli):
     r = run_cli("--help")
-    assert r.returncode == 0 and "validate" in r.stdout
+    assert r.returncode == 0 and "validate" in r.stdout and "sweep" in r.stdout
     r = run_cli("help", "validate")
     assert r.returncode == 0 and "--quick" in r.stdout and "sphjet validate" in r.stdout
+    r = run_cli("help", "sweep")
+    assert r.returncode == 0 and "--scheduler" in r.stdout and "sphjet sweep" in r.stdout
+    r = run_cli("sweep", "--help")
+    assert r.returncode == 0 and "--threads-per-run" in r.stdout

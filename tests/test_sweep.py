@@ -218,17 +218,18 @@ def test_a_separately_started_scheduler_gives_the_local_clusters_table(tmp_path)
     spec = sweep_file(tmp_path, 0.1)
     local = subprocess.run(sphjet_cmd("sweep", str(spec), "--out", str(tmp_path / "local"), "--workers", "2"), capture_output=True, text=True, timeout=300)
     assert local.returncode == 0, local.stderr
-    bindir = Path(sys.executable).parent
-    dask = str(bindir / "dask") if (bindir / "dask").exists() else "dask"
+    # `dask scheduler` and `dask worker`, as modules of this Python (no PATH needed).
+    scheduler = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    worker = [sys.executable, "-m", "distributed.cli.dask_worker"]
     sched_file = tmp_path / "scheduler.json"
-    procs = [subprocess.Popen([dask, "scheduler", "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)], stderr=subprocess.DEVNULL)]
+    procs = [subprocess.Popen([*scheduler, "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file)], stderr=subprocess.DEVNULL)]
     try:
         deadline = time.time() + 60
         while not sched_file.exists() and time.time() < deadline:
             time.sleep(0.2)
         address = json.loads(sched_file.read_text())["address"]
         for _ in range(2):
-            procs.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard"], stderr=subprocess.DEVNULL))
+            procs.append(subprocess.Popen([*worker, address, "--nthreads", "1", "--no-dashboard"], stderr=subprocess.DEVNULL))
         with Client(address, timeout="30s") as c:
             c.wait_for_workers(2, timeout=60)
         remote = subprocess.run(sphjet_cmd("sweep", str(spec), "--out", str(tmp_path / "remote"), "--scheduler", address), capture_output=True, text=True, timeout=300)
@@ -266,3 +267,12 @@ def test_sweep_plot_draws_a_collected_value_against_a_swept_key(tmp_path):
     assert path.stat().st_size > 1000
     with pytest.raises(ValueError, match="no column `speed`"):
         sweep_plot(df, "speed", "n_steps", tmp_path / "q.png")
+
+
+def test_collect_paths_walk_tables_and_list_indices():
+    from sphjet.sweeps.api import collected
+
+    summary = {"n_steps": 5, "jets": {"radii": [{"radius": 0.006}, {"radius": 0.008, "spray": {"edge_view_deg": 20.5}}]}, "dim": 3}
+    got = collected(summary, ("n_steps", "jets.radii.1.spray.edge_view_deg", "jets.radii.7.radius", "jets.missing", "jets.radii.0"))
+    assert got == {"n_steps": 5, "jets.radii.1.spray.edge_view_deg": 20.5, "jets.radii.7.radius": None, "jets.missing": None, "jets.radii.0": '{"radius": 0.006}'}
+    assert collected(summary, ()) == {"n_steps": 5, "dim": 3}

@@ -55,21 +55,25 @@ def scalars(summary: dict | None) -> dict[str, Any]:
     return {k: v for k, v in flatten(summary).items() if v is None or isinstance(v, (bool, int, float, str))}
 
 
+def lookup(summary: dict | None, path: str) -> Any:
+    """The value at a dotted path; a number in the path indexes a list (``jets.radii.2.radius``).
+    None where the summary has no such value; a list or table comes back as JSON text."""
+    node: Any = summary
+    for part in path.split("."):
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        else:
+            return None
+    return json.dumps(node) if isinstance(node, (list, dict)) else node
+
+
 def collected(summary: dict | None, paths: tuple[str, ...]) -> dict[str, Any]:
-    """The values at ``paths`` (all scalars when empty); a path a summary lacks is None."""
-    flat = scalars(summary)
+    """The values at ``paths`` (every scalar outside lists when empty); None where absent."""
     if not paths:
-        return flat
-    out = {}
-    for p in paths:
-        v = flat.get(p)
-        if v is None and summary:
-            node: Any = summary
-            for part in p.split("."):
-                node = node.get(part) if isinstance(node, dict) else None
-            v = json.dumps(node) if isinstance(node, (list, dict)) else node
-        out[p] = v
-    return out
+        return scalars(summary)
+    return {p: lookup(summary, p) for p in paths}
 
 
 def table(sw: Sweep, results: dict[str, dict]) -> pd.DataFrame:
