@@ -239,8 +239,8 @@ fn run(args: RunArgs, threads: usize) -> Result<()> {
         }
     };
     let opts = RunOptions { t_end: sim.scene().time.t_end, max_steps, threads, checkpoint_every, progress_bar: true };
-    let mut poll = |_time: f64| if INTERRUPTED.load(Ordering::SeqCst) { Control::Stop } else { Control::Continue };
-    match with_sim!(&mut sim, s => drive(s, Some(&mut folder), &opts, &mut poll))? {
+    let poll = || if INTERRUPTED.load(Ordering::SeqCst) { Control::Stop } else { Control::Continue };
+    match with_sim!(&mut sim, s => drive(s, Some(&mut folder), &opts, &mut |_| poll()))? {
         Outcome::Completed => Ok(()),
         Outcome::Stopped => Err(Error::Interrupted),
     }

@@ -9,6 +9,7 @@
 pub mod builder;
 pub mod checkpoint;
 pub mod cli;
+pub mod disorder;
 pub mod eos;
 pub mod error;
 pub mod grid;

@@ -6,7 +6,7 @@ use crate::run::{Control, Folder, Outcome, RunOptions};
 use crate::scene::{builtin_scenes, Scene};
 use crate::{with_sim, AnySimulation};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -95,6 +95,64 @@ fn vectors<const D: usize>(py: Python<'_>, v: &[crate::math::Vector<D>]) -> Py<P
     Array2::from_shape_vec((v.len(), D), flat).expect("shape").into_pyarray(py).unbind()
 }
 
+fn sim_steps<const D: usize>(s: &crate::Simulation<D>) -> u64 {
+    s.n_steps
+}
+fn sim_time<const D: usize>(s: &crate::Simulation<D>) -> f64 {
+    s.time
+}
+
+/// The state at a step boundary, as `Simulation.run(callback=f)` hands it to `f`: copies of
+/// the clock and the particle arrays (in the cell order of that step; `ids` follow particles).
+#[pyclass(module = "sphjet._core", name = "StepState", frozen)]
+pub struct StepState {
+    #[pyo3(get)]
+    time: f64,
+    #[pyo3(get)]
+    dt: f64,
+    #[pyo3(get)]
+    n_steps: u64,
+    #[pyo3(get)]
+    positions: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    velocities: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    density: Py<PyArray1<f64>>,
+    #[pyo3(get)]
+    pressure: Py<PyArray1<f64>>,
+    #[pyo3(get)]
+    mass: Py<PyArray1<f64>>,
+    #[pyo3(get)]
+    kind: Py<PyArray1<u8>>,
+    #[pyo3(get)]
+    ids: Py<PyArray1<u64>>,
+}
+
+impl StepState {
+    fn of<const D: usize>(py: Python<'_>, s: &crate::Simulation<D>) -> Self {
+        let p = &s.particles;
+        Self {
+            time: s.time,
+            dt: s.dt,
+            n_steps: s.n_steps,
+            positions: vectors(py, &p.x),
+            velocities: vectors(py, &p.v),
+            density: p.rho.clone().into_pyarray(py).unbind(),
+            pressure: p.p.clone().into_pyarray(py).unbind(),
+            mass: p.m.clone().into_pyarray(py).unbind(),
+            kind: p.kind.iter().map(|&k| k as u8).collect::<Vec<u8>>().into_pyarray(py).unbind(),
+            ids: p.id.clone().into_pyarray(py).unbind(),
+        }
+    }
+}
+
+#[pymethods]
+impl StepState {
+    fn __repr__(&self) -> String {
+        format!("StepState(step {}, t = {:e} s)", self.n_steps, self.time)
+    }
+}
+
 /// How `Simulation.run` reports progress.
 enum Progress {
     Off,
@@ -115,6 +173,39 @@ impl Progress {
         }
         Ok(())
     }
+}
+
+impl PySimulation {
+    /// A real array-like as rows: shape N × dim (`vectors`) or N, converted to float64; a
+    /// one-line ValueError naming `field` for any other dtype or shape.
+    fn real_array(&self, py: Python<'_>, field: &str, v: &Bound<'_, PyAny>, vectors: bool) -> PyResult<Vec<Vec<f64>>> {
+        let n = self.n_particles();
+        let dim = self.dim();
+        let want = if vectors { format!("({n}, {dim})") } else { format!("({n},)") };
+        let expected = || format!("{field}: expected a real array of shape {want}");
+        let np = py.import("numpy")?;
+        let given = np.call_method1("asarray", (v,)).map_err(|_| PyValueError::new_err(expected()))?;
+        let kind: String = given.getattr("dtype")?.getattr("kind")?.extract()?;
+        let shape: Vec<usize> = given.getattr("shape")?.extract()?;
+        if !"biuf".contains(kind.as_str()) || kind.len() != 1 {
+            let dtype = given.getattr("dtype")?.str()?.to_string();
+            return Err(PyValueError::new_err(format!("{}, got dtype {dtype}", expected())));
+        }
+        let ok = if vectors { shape == [n, dim] } else { shape == [n] };
+        if !ok {
+            return Err(PyValueError::new_err(format!("{}, got shape {shape:?}", expected())));
+        }
+        let arr: PyReadonlyArray1<'_, f64> =
+            np.call_method1("ascontiguousarray", (given, "float64"))?.call_method0("ravel")?.extract()?;
+        let flat = arr.as_slice().map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?;
+        let width = if vectors { dim } else { 1 };
+        Ok(flat.chunks(width).map(|c| c.to_vec()).collect())
+    }
+}
+
+/// Rows of `D` components as vectors (the caller checked the width).
+fn to_vectors<const D: usize>(rows: &[Vec<f64>]) -> Vec<crate::math::Vector<D>> {
+    rows.iter().map(|r| crate::math::Vector::<D>::from_fn(|a, _| r[a])).collect()
 }
 
 #[pymethods]
@@ -184,7 +275,7 @@ impl PySimulation {
     /// closing frame, the checkpoint and the summary are written.
     /// A folder `out` that holds another run is refused unless `force=True`, which removes
     /// that run's files first (as `sphjet run --force`).
-    #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None, checkpoint_every=None, force=false))]
+    #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None, checkpoint_every=None, force=false, callback=None, every=1))]
     #[allow(clippy::too_many_arguments)]
     fn run(
         &mut self,
@@ -195,7 +286,20 @@ impl PySimulation {
         progress: Option<Py<PyAny>>,
         checkpoint_every: Option<f64>,
         force: bool,
+        callback: Option<Py<PyAny>>,
+        every: i64,
     ) -> PyResult<()> {
+        if every < 1 {
+            return Err(PyValueError::new_err(format!("every: expected a step count >= 1, got {every}")));
+        }
+        let every = every as u64;
+        if let Some(f) = &callback {
+            if !f.bind(py).is_callable() {
+                return Err(PyValueError::new_err(
+                    "callback: expected a callable f(state), called after every `every` steps",
+                ));
+            }
+        }
         let t_end = t_end.unwrap_or(self.inner.scene().time.t_end);
         if !(t_end.is_finite()) {
             return Err(PyValueError::new_err(format!("t_end: expected a finite number, got {t_end}")));
@@ -242,29 +346,45 @@ impl PySimulation {
         // boundary and is raised once the driver has closed the folder.
         let mut raised: Option<PyErr> = None;
         let (mut polled, mut reported) = (Instant::now(), Instant::now());
-        let mut between = |time: f64| {
-            if polled.elapsed() < Duration::from_millis(100) {
-                return Control::Continue;
-            }
-            polled = Instant::now();
-            let r = Python::attach(|py| {
-                py.check_signals()?;
-                if reported.elapsed() > Duration::from_millis(500) {
-                    reported = Instant::now();
-                    progress.report(py, time, t_end, false)?;
+        let callback = callback.map(|f| (f, every));
+        // One closure per dimension (the callback sees the simulation of the step).
+        macro_rules! between {
+            () => {
+                |sim: &_| {
+                    let due = callback.as_ref().is_some_and(|(_, every)| sim_steps(sim) % every == 0);
+                    if !due && polled.elapsed() < Duration::from_millis(100) {
+                        return Control::Continue;
+                    }
+                    let r = Python::attach(|py| {
+                        if let (true, Some((f, _))) = (due, &callback) {
+                            let state = Py::new(py, StepState::of(py, sim))?;
+                            f.call1(py, (state,))?;
+                        }
+                        if polled.elapsed() >= Duration::from_millis(100) {
+                            polled = Instant::now();
+                            py.check_signals()?;
+                            if reported.elapsed() > Duration::from_millis(500) {
+                                reported = Instant::now();
+                                progress.report(py, sim_time(sim), t_end, false)?;
+                            }
+                        }
+                        Ok::<(), PyErr>(())
+                    });
+                    match r {
+                        Ok(()) => Control::Continue,
+                        Err(e) => {
+                            raised = Some(e);
+                            Control::Stop
+                        }
+                    }
                 }
-                Ok::<(), PyErr>(())
-            });
-            match r {
-                Ok(()) => Control::Continue,
-                Err(e) => {
-                    raised = Some(e);
-                    Control::Stop
-                }
-            }
-        };
+            };
+        }
         let inner = &mut self.inner;
-        let outcome = py.detach(|| with_sim!(inner, s => crate::run::drive(s, folder.as_mut(), &opts, &mut between)));
+        let outcome = py.detach(|| match inner {
+            AnySimulation::D2(s) => crate::run::drive(s, folder.as_mut(), &opts, &mut between!()),
+            AnySimulation::D3(s) => crate::run::drive(s, folder.as_mut(), &opts, &mut between!()),
+        });
         with_sim!(&mut self.inner, s => s.scene.time.t_end = scene_t_end);
         let outcome = outcome.map_err(to_py)?;
         if let Some(e) = raised {
@@ -313,46 +433,40 @@ impl PySimulation {
     fn velocities(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
         with_sim!(&self.inner, s => vectors(py, &s.particles.v))
     }
-    /// Replace the fluid velocities (walls keep theirs) and re-evaluate the rates. Any real
-    /// array-like of shape N × dim is taken (converted to float64).
+    /// Replace the fluid velocities (wall and nozzle rows are ignored) and re-evaluate the
+    /// rates. Any real array-like of shape N × dim is taken (converted to float64).
     #[setter]
     fn set_velocities(&mut self, py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let n = self.n_particles();
-        let dim = self.dim();
-        let expected = || format!("velocities: expected a real array of shape ({n}, {dim})");
-        let np = py.import("numpy")?;
-        let given = np.call_method1("asarray", (v,)).map_err(|_| PyValueError::new_err(expected()))?;
-        let kind: String = given.getattr("dtype")?.getattr("kind")?.extract()?;
-        let shape: Vec<usize> = given.getattr("shape")?.extract()?;
-        if !"biuf".contains(kind.as_str()) || kind.len() != 1 {
-            let dtype = given.getattr("dtype")?.str()?.to_string();
-            return Err(PyValueError::new_err(format!("{}, got dtype {dtype}", expected())));
-        }
-        if shape != [n, dim] {
-            return Err(PyValueError::new_err(format!("{}, got shape {shape:?}", expected())));
-        }
-        let v: PyReadonlyArray2<'_, f64> = np.call_method1("ascontiguousarray", (given, "float64"))?.extract()?;
-        let arr = v.as_array();
-        if arr.iter().any(|x| !x.is_finite()) {
-            return Err(PyValueError::new_err("velocities: expected finite values"));
-        }
+        let rows = self.real_array(py, "velocities", v, true)?;
         let inner = &mut self.inner;
-        py.detach(|| {
-            with_sim!(inner, s => {
-                for i in 0..n {
-                    if s.particles.kind[i] == crate::particles::Kind::Fluid {
-                        for a in 0..dim {
-                            s.particles.v[i][a] = arr[[i, a]];
-                        }
-                        s.particles.v_eval[i] = s.particles.v[i];
-                    }
-                }
-                s.evaluate()?;
-                s.dt = s.next_dt();
-                Ok::<(), Error>(())
-            })
-        })
-        .map_err(to_py)
+        py.detach(|| with_sim!(inner, s => s.set_fluid_velocities(&to_vectors(&rows)))).map_err(to_py)
+    }
+    /// Replace the fluid positions (N × dim, in the current row order; wall and nozzle rows
+    /// must be unchanged) and re-evaluate the rates. The particles are then re-sorted into
+    /// cell order: read `ids` again to follow them.
+    #[setter]
+    fn set_positions(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<()> {
+        let rows = self.real_array(py, "positions", x, true)?;
+        let inner = &mut self.inner;
+        py.detach(|| with_sim!(inner, s => s.set_fluid_positions(&to_vectors(&rows)))).map_err(to_py)
+    }
+    /// Replace the fluid densities (N values; wall and nozzle rows are ignored): the pressure
+    /// follows from the equation of state. Rates are re-evaluated.
+    #[setter]
+    fn set_density(&mut self, py: Python<'_>, rho: &Bound<'_, PyAny>) -> PyResult<()> {
+        let rows = self.real_array(py, "density", rho, false)?;
+        let flat: Vec<f64> = rows.into_iter().map(|r| r[0]).collect();
+        let inner = &mut self.inner;
+        py.detach(|| with_sim!(inner, s => s.set_fluid_density(&flat))).map_err(to_py)
+    }
+    /// Replace the fluid pressures (N values; wall and nozzle rows are ignored) through the
+    /// inverse equation of state (the density is what is stored). Rates are re-evaluated.
+    #[setter]
+    fn set_pressure(&mut self, py: Python<'_>, p: &Bound<'_, PyAny>) -> PyResult<()> {
+        let rows = self.real_array(py, "pressure", p, false)?;
+        let flat: Vec<f64> = rows.into_iter().map(|r| r[0]).collect();
+        let inner = &mut self.inner;
+        py.detach(|| with_sim!(inner, s => s.set_fluid_pressure(&flat))).map_err(to_py)
     }
     #[getter]
     fn density(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
@@ -503,6 +617,7 @@ fn last_output_dir() -> Option<std::path::PathBuf> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulation>()?;
+    m.add_class::<StepState>()?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add_function(wrap_pyfunction!(scenes, m)?)?;
     m.add_function(wrap_pyfunction!(scene_descriptions, m)?)?;

@@ -261,7 +261,7 @@ fn progress_bar(show: bool) -> indicatif::ProgressBar {
 }
 
 /// Run `sim` to `opts.t_end` (or `opts.max_steps`), writing into `folder` when given, and
-/// calling `between(time)` after every step. Without a folder nothing is written.
+/// calling `between(sim)` after every step. Without a folder nothing is written.
 ///
 /// A numerical fault returns its error after the folder received the last good state's
 /// checkpoint and a summary with status "failed"; an output error returns after the summary
@@ -270,7 +270,7 @@ pub fn drive<const D: usize>(
     sim: &mut Simulation<D>,
     mut folder: Option<&mut Folder>,
     opts: &RunOptions,
-    between: &mut dyn FnMut(f64) -> Control,
+    between: &mut dyn FnMut(&Simulation<D>) -> Control,
 ) -> Result<Outcome> {
     let t_end = opts.t_end;
     let mut schedule =
@@ -305,7 +305,7 @@ pub fn drive<const D: usize>(
         }
         bar.set_position((1000.0 * s.time / t_end) as u64);
         bar.set_message(format!("{:.4e} s", s.time));
-        if between(s.time) == Control::Stop {
+        if between(s) == Control::Stop {
             stopped = true;
             return false;
         }

@@ -439,6 +439,10 @@ pub struct Guards {
     /// cfl·h/c0, and viscous at the largest viscosity).
     #[serde(default = "d_min_dt_fraction")]
     pub min_dt_fraction: f64,
+    /// Largest fraction of fluid particles allowed a neighbour closer than Δx/2 (particles
+    /// pairing up: the tensile instability); off by default. Checked every step when set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_pair_fraction: Option<f64>,
 }
 fn d_density_band() -> f64 {
     0.75
@@ -448,7 +452,7 @@ fn d_min_dt_fraction() -> f64 {
 }
 impl Default for Guards {
     fn default() -> Self {
-        Self { density_band: d_density_band(), min_dt_fraction: d_min_dt_fraction() }
+        Self { density_band: d_density_band(), min_dt_fraction: d_min_dt_fraction(), min_pair_fraction: None }
     }
 }
 
@@ -1015,6 +1019,14 @@ impl Scene {
                 "guards.min_dt_fraction",
                 format!("expected a value in [0, 1), got {}", self.guards.min_dt_fraction),
             ));
+        }
+        if let Some(f) = self.guards.min_pair_fraction {
+            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                return Err(Error::input(
+                    "guards.min_pair_fraction",
+                    format!("expected a fraction in (0, 1], got {f}"),
+                ));
+            }
         }
         if let Some(l) = self.walls.layers {
             if l == 0 || l > 10 {

@@ -13,6 +13,7 @@
 //! prediction for viscous forces).
 
 use crate::builder;
+use crate::disorder::{self, Disorder};
 use crate::error::{Error, Result};
 use crate::grid::{Grid, GridSpec};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
@@ -53,6 +54,9 @@ pub struct Diagnostics {
     pub mass_held: f64,
     /// Fluid mass in (nozzles) and out (outflow), with particle counts.
     pub mass_balance: MassBalance,
+    /// How close fluid particles have come to each other (`disorder.rs`).
+    #[serde(flatten)]
+    pub disorder: Disorder,
 }
 
 pub struct Simulation<const D: usize> {
@@ -303,8 +307,27 @@ impl<const D: usize> Simulation<D> {
         self.n_steps += 1;
         self.check_finite()?;
         self.check_domain()?;
+        self.check_disorder()?;
         self.dt = self.next_dt();
         self.check_dt()
+    }
+
+    /// guards.min_pair_fraction, when set: the fraction of fluid particles with a close neighbour.
+    fn check_disorder(&self) -> Result<()> {
+        let Some(limit) = self.scene.guards.min_pair_fraction else { return Ok(()) };
+        // Right after a step the simulation's grid is that of the current positions.
+        let d = disorder::measure(&self.particles.x, &self.particles.kind, &self.grid, self.scene.dx);
+        if d.close_pair_fraction <= limit {
+            return Ok(());
+        }
+        Err(Error::numerical(format!(
+            "step {}, t = {:.6e} s: {:.1} % of the fluid particles have a neighbour closer than {} dx (the closest pair {:.3} dx apart), above guards.min_pair_fraction = {limit}: the particles are pairing up (tensile instability)",
+            self.n_steps,
+            self.time,
+            100.0 * d.close_pair_fraction,
+            disorder::CLOSE_PAIR,
+            d.min_pair_distance_over_dx
+        )))
     }
 
     /// The time step must stay positive and finite (a collapse to zero would never end a run).
@@ -443,6 +466,136 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
+    /// Replace the fluid particles' positions (rows in the current order; wall and nozzle rows
+    /// must be unchanged), then re-evaluate the rates. Refused, with the state left as it was:
+    /// a wrong length, a non-finite value, a fluid particle outside the domain, a moved wall,
+    /// two particles at one position.
+    pub fn set_fluid_positions(&mut self, x: &[Vector<D>]) -> Result<()> {
+        self.check_rows("positions", x.len())?;
+        let p = &self.particles;
+        for i in 0..p.len() {
+            if !x[i].iter().all(|c| c.is_finite()) {
+                return Err(Error::input(
+                    "positions",
+                    format!("expected finite values, got {:?} in row {i}", x[i].as_slice()),
+                ));
+            }
+            if p.kind[i] != Kind::Fluid && x[i] != p.x[i] {
+                return Err(Error::input(
+                    "positions",
+                    format!(
+                        "row {i} is a {} particle, which cannot be moved; expected its position unchanged",
+                        p.kind[i].name()
+                    ),
+                ));
+            }
+            for a in 0..D {
+                if p.kind[i] == Kind::Fluid
+                    && !self.spec.periodic[a]
+                    && !(self.spec.lo[a]..=self.spec.hi[a]).contains(&x[i][a])
+                {
+                    return Err(Error::input(
+                        "positions",
+                        format!(
+                            "row {i} is outside the domain on axis {a}: {:e} not in [{}, {}]",
+                            x[i][a], self.spec.lo[a], self.spec.hi[a]
+                        ),
+                    ));
+                }
+            }
+        }
+        let mut wrapped = x.to_vec();
+        for xi in &mut wrapped {
+            Grid::wrap(&self.spec, xi);
+        }
+        let d = disorder::measure_unsorted(&self.spec, &wrapped, &self.particles.kind, self.scene.dx)?;
+        if d.min_pair_distance_over_dx == 0.0 {
+            return Err(Error::input("positions", "expected distinct positions; two fluid particles, or a fluid and a wall particle, are at the same position"));
+        }
+        self.particles.x = wrapped;
+        self.re_evaluate()
+    }
+
+    /// Replace the fluid particles' velocities (wall and nozzle rows are ignored: they keep
+    /// their own), then re-evaluate the rates.
+    pub fn set_fluid_velocities(&mut self, v: &[Vector<D>]) -> Result<()> {
+        self.check_rows("velocities", v.len())?;
+        if let Some(i) = v.iter().position(|vi| !vi.iter().all(|c| c.is_finite())) {
+            return Err(Error::input(
+                "velocities",
+                format!("expected finite values, got {:?} in row {i}", v[i].as_slice()),
+            ));
+        }
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Fluid {
+                p.v[i] = v[i];
+                p.v_eval[i] = v[i];
+            }
+        }
+        self.re_evaluate()
+    }
+
+    /// Replace the fluid particles' densities (wall and nozzle rows are ignored); the pressure
+    /// follows from the equation of state. Each must be positive and within guards.density_band.
+    pub fn set_fluid_density(&mut self, rho: &[f64]) -> Result<()> {
+        self.check_rows("density", rho.len())?;
+        let band = self.scene.guards.density_band;
+        let rho0 = self.model.eos.rho0;
+        for (i, &r) in rho.iter().enumerate() {
+            if self.particles.kind[i] == Kind::Fluid && !(r.is_finite() && r > 0.0 && (r / rho0 - 1.0).abs() <= band) {
+                return Err(Error::input(
+                    "density",
+                    format!("expected a density within guards.density_band = {band} of rho0 = {rho0} kg/m³, got {r} in row {i}"),
+                ));
+            }
+        }
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Fluid {
+                p.rho[i] = rho[i];
+                p.rho_eval[i] = rho[i];
+            }
+        }
+        self.re_evaluate()
+    }
+
+    /// Replace the fluid particles' pressures (wall and nozzle rows are ignored) through the
+    /// inverse equation of state: the density is set, and the pressure is the EOS's of it.
+    pub fn set_fluid_pressure(&mut self, pressure: &[f64]) -> Result<()> {
+        self.check_rows("pressure", pressure.len())?;
+        let eos = self.model.eos;
+        if let Some(i) = pressure.iter().position(|q| !q.is_finite() || *q <= -eos.p0) {
+            return Err(Error::input(
+                "pressure",
+                format!("expected a finite pressure above -P0 = {:e} Pa, got {} in row {i}", -eos.p0, pressure[i]),
+            ));
+        }
+        let rho: Vec<f64> = pressure.iter().map(|&q| eos.density(q)).collect();
+        self.set_fluid_density(&rho).map_err(|e| match e {
+            Error::Input { message, .. } => Error::input("pressure", message),
+            e => e,
+        })
+    }
+
+    fn check_rows(&self, field: &str, n: usize) -> Result<()> {
+        if n != self.n_particles() {
+            return Err(Error::input(
+                field,
+                format!("expected {} rows (one per particle), got {n}", self.n_particles()),
+            ));
+        }
+        Ok(())
+    }
+
+    /// After the state was set from outside: the rates, the guards and Δt again.
+    fn re_evaluate(&mut self) -> Result<()> {
+        self.evaluate()?;
+        self.check_finite()?;
+        self.dt = self.next_dt();
+        self.check_dt()
+    }
+
     pub fn diagnostics(&self) -> Diagnostics {
         let p = &self.particles;
         let (mut ke, mut mom, mut dev, mut vmax) = (0.0, Vector::<D>::zeros(), 0.0f64, 0.0f64);
@@ -473,6 +626,15 @@ impl<const D: usize> Simulation<D> {
             n_inlet: ni,
             mass_held: held,
             mass_balance: self.sources.balance.clone(),
+            disorder: self.disorder(),
         }
+    }
+
+    /// The disorder of the fluid now (on a grid of its own: the state may have been restored
+    /// from a checkpoint since the last step built the simulation's).
+    pub fn disorder(&self) -> Disorder {
+        let p = &self.particles;
+        disorder::measure_unsorted(&self.spec, &p.x, &p.kind, self.scene.dx)
+            .unwrap_or(Disorder { min_pair_distance_over_dx: f64::NAN, close_pair_fraction: f64::NAN })
     }
 }

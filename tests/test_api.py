@@ -123,6 +123,8 @@ def test_diagnostics_report_conserved_quantities():
     d0 = sim.diagnostics()
     for key in ("kinetic_energy", "momentum", "max_density_deviation", "n_fluid", "n_wall", "time", "n_steps", "dt"):
         assert key in d0
+    # The periodic lattice: nearest neighbours dx apart, none closer than dx/2.
+    assert abs(d0["min_pair_distance_over_dx"] - 1.0) < 1e-9 and d0["close_pair_fraction"] == 0.0
     sim.step(20)
     d1 = sim.diagnostics()
     # A periodic box with no body force: total momentum stays at round-off.
@@ -165,3 +167,118 @@ def test_free_slip_walls_do_not_drag_the_fluid():
     u_free = free.velocities[free.kind == 0, 0]
     assert u_no_slip.max() > 0.3 * 1.25e-5
     assert np.abs(u_free).max() < 1e-3 * 1.25e-5
+
+
+def test_diagnostics_report_particles_pairing_up():
+    # Every other column of the Taylor-Green lattice moved to 0.1 dx from its neighbour.
+    sim = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1})
+    x = sim.positions
+    col = np.round((x[:, 0] - 0.05) / 0.1).astype(int)
+    x[col % 2 == 0, 0] += 0.09
+    sim.positions = x
+    d = sim.diagnostics()
+    assert abs(d["min_pair_distance_over_dx"] - 0.1) < 1e-9
+    assert d["close_pair_fraction"] == 1.0
+    guarded = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1, "guards.min_pair_fraction": 0.5})
+    guarded.positions = x
+    with pytest.raises(sphjet.SimulationError, match="guards.min_pair_fraction = 0.5"):
+        guarded.step()
+
+
+def tank():
+    return sphjet.Simulation.from_scene("hydrostatic-2d", {"dx": 0.02})
+
+
+def test_positions_setter_moves_the_fluid_and_refuses_what_it_cannot_be():
+    sim = tank()
+    fluid = sim.kind == 0
+    x, ids = sim.positions, sim.ids
+    moved = x.copy()
+    moved[fluid, 0] += 0.003
+    sim.positions = moved
+    # Rows are re-sorted into cell order; follow them by id.
+    back = dict(zip(sim.ids.tolist(), sim.positions.tolist()))
+    assert all(np.allclose(back[i], p) for i, p in zip(ids.tolist(), moved.tolist()))
+    before = sim.positions
+    wall = int(np.flatnonzero(sim.kind == 1)[0])
+    first = int(np.flatnonzero(sim.kind == 0)[0])
+    second = int(np.flatnonzero(sim.kind == 0)[1])
+    cases = []
+    bad = before.copy(); bad[wall, 0] += 0.001; cases.append((bad, f"row {wall} is a wall particle, which cannot be moved"))
+    bad = before.copy(); bad[first] = bad[second]; cases.append((bad, "expected distinct positions"))
+    bad = before.copy(); bad[first, 1] = 50.0; cases.append((bad, f"row {first} is outside the domain on axis 1"))
+    bad = before.copy(); bad[first, 0] = np.inf; cases.append((bad, "expected finite values"))
+    cases.append((before[:-1], f"expected a real array of shape \\({sim.n_particles}, 2\\)"))
+    cases.append((before.astype(str), "got dtype <U"))
+    for arr, msg in cases:
+        with pytest.raises(ValueError, match=msg) as e:
+            sim.positions = arr
+        assert str(e.value).startswith("positions: ") and "\n" not in str(e.value)
+        assert np.array_equal(sim.positions, before)
+
+
+def test_pressure_and_density_setters_impose_a_field_through_the_eos():
+    sim = tank()
+    fluid = sim.kind == 0
+    rho0 = sim.parameters["rho0"]
+    y = sim.positions[:, 1]
+    want = np.where(fluid, 1000.0 * (1 + y), 0.0)
+    sim.pressure = want
+    assert np.allclose(sim.pressure[fluid], want[fluid], rtol=1e-9, atol=1e-6)
+    rho = sim.density
+    sim.density = rho
+    assert np.array_equal(sim.density, rho)
+    with pytest.raises(ValueError, match="density: expected a density within guards.density_band"):
+        sim.density = np.where(fluid, 2.5 * rho0, rho)
+    with pytest.raises(ValueError, match="pressure: expected a finite pressure above -P0"):
+        sim.pressure = np.full(sim.n_particles, -1e12)
+    with pytest.raises(ValueError, match=r"density: expected a real array of shape"):
+        sim.density = rho[:3]
+    assert np.array_equal(sim.density, rho)
+
+
+def test_a_state_set_from_numpy_checkpoints_and_restarts_bit_identically(tmp_path):
+    sim = tank()
+    fluid = sim.kind == 0
+    v = sim.velocities
+    v[fluid, 0] = 0.01 * np.sin(sim.positions[fluid, 1] * 10)
+    sim.velocities = v
+    sim.pressure = np.where(fluid, sim.pressure * 1.01, sim.pressure)
+    sim.save(tmp_path / "c.sphjet")
+    sim.step(30)
+    again = sphjet.Simulation.load(tmp_path / "c.sphjet")
+    again.step(30)
+    assert np.array_equal(again.positions, sim.positions) and np.array_equal(again.velocities, sim.velocities)
+    assert np.array_equal(again.density, sim.density)
+
+
+def test_the_callback_sees_every_step_and_does_not_change_the_trajectory():
+    plain = tank()
+    plain.run(max_steps=40)
+    seen = []
+    sim = tank()
+    sim.run(max_steps=40, callback=lambda s: seen.append((s.n_steps, s.time, s.positions.shape, s)))
+    assert [n for n, *_ in seen] == list(range(1, 41))
+    assert all(shape == (sim.n_particles, 2) for *_, shape, _ in seen)
+    assert seen[-1][1] == sim.time and np.array_equal(seen[-1][3].positions, sim.positions)
+    assert np.array_equal(sim.positions, plain.positions) and np.array_equal(sim.velocities, plain.velocities)
+    every = []
+    sphjet.Simulation.from_scene("hydrostatic-2d", {"dx": 0.02}).run(max_steps=40, callback=lambda s: every.append(s.n_steps), every=15)
+    assert every == [15, 30]
+
+
+def test_an_exception_in_the_callback_stops_the_run_with_the_state_intact(tmp_path):
+    sim = tank()
+
+    def stop_at_7(state):
+        if state.n_steps == 7:
+            raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        sim.run(max_steps=40, callback=stop_at_7, out=tmp_path / "o")
+    assert sim.n_steps == 7
+    assert sphjet.Simulation.load(tmp_path / "o" / "checkpoint.sphjet").n_steps == 7
+    with pytest.raises(ValueError, match="every: expected a step count >= 1"):
+        sim.run(max_steps=1, callback=print, every=0)
+    with pytest.raises(ValueError, match="callback: expected a callable"):
+        sim.run(max_steps=1, callback=3)

@@ -53,14 +53,19 @@ class Simulation(_core.Simulation):
         progress: bool | Callable[[float, float], Any] | None = None,
         checkpoint_every: float | None = None,
         force: bool = False,
+        callback: Callable[[Any], Any] | None = None,
+        every: int = 1,
     ) -> None:
         """Run to ``t_end`` (default: the scene's) or for ``max_steps`` steps.
 
         With ``out``, write the folder ``sphjet run`` writes, post-processing included
-        (``sphjet.post.post_process``); see ``sphjet._core.Simulation.run``.
+        (``sphjet.post.post_process``); see ``sphjet._core.Simulation.run``. ``callback(state)``
+        is called after every step whose number is a multiple of ``every``, with a
+        ``sphjet._core.StepState`` (time, dt, n_steps and copies of the particle arrays); an
+        exception in it stops the run at that step boundary, the state intact, and is raised.
         """
         try:
-            super().run(t_end, max_steps, out, progress, checkpoint_every, force)
+            super().run(t_end, max_steps, out, progress, checkpoint_every, force, callback, every)
         except (SimulationError, KeyboardInterrupt):
             # As the console script does after a stopped or failed run: the folder is complete.
             # A refused run (ValueError) wrote nothing, and a folder it refused is another run's.

@@ -5,6 +5,7 @@ mod checkpoint;
 mod conservation;
 mod determinism;
 mod diffusion;
+mod disorder;
 mod eos;
 mod fuzz_scenes;
 mod guards;

@@ -31,7 +31,7 @@ fn without_a_folder_the_callback_stops_the_run_and_nothing_is_written() {
     let t_end = scene.time.t_end;
     let mut sim = Simulation::<2>::new(scene).unwrap();
     let mut calls = 0;
-    let mut stop_at_5 = |_t: f64| {
+    let mut stop_at_5 = |_s: &Simulation<2>| {
         calls += 1;
         if calls == 5 {
             Control::Stop
@@ -61,7 +61,7 @@ fn a_stopped_run_resumed_from_its_folder_ends_as_an_unstopped_one() {
 
     let mut folder = Folder::create(&stopped, &scene, false).unwrap();
     let mut b = Simulation::<2>::new(scene).unwrap();
-    let mut stop_mid = |t: f64| if t > 0.4 * t_end { Control::Stop } else { Control::Continue };
+    let mut stop_mid = |s: &Simulation<2>| if s.time > 0.4 * t_end { Control::Stop } else { Control::Continue };
     assert_eq!(drive(&mut b, Some(&mut folder), &options(t_end), &mut stop_mid).unwrap(), Outcome::Stopped);
     // The closing frame is the stopped state, off the frame schedule.
     assert_eq!(pvd_times(&stopped).last().unwrap().parse::<f64>().unwrap(), b.time);
