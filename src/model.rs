@@ -42,6 +42,8 @@ pub struct Shifting {
     /// A h U (m²/s).
     pub scale: f64,
     pub inv_w_dx: f64,
+    /// Free-surface particles shifted in their tangent plane (else not shifted).
+    pub tangential_at_surface: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -121,6 +123,7 @@ impl Model {
                 scale: (s.terms.shifting.coefficient * h * s.shifting_speed().unwrap_or(0.0))
                     .min(MAX_SHIFT_DIFFUSION_NUMBER * h * eos.c0 / s.time.cfl),
                 inv_w_dx: 1.0 / s.kernel.w(s.dx, h, s.dim),
+                tangential_at_surface: s.terms.shifting.free_surface == crate::scene::ShiftFreeSurface::Tangential,
             }),
             surface_tension: (s.fluid.surface_tension > 0.0).then(|| {
                 let delta = match s.kernel {

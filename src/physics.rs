@@ -208,7 +208,9 @@ const SHIFT_SURFACE_KERNEL_SUM: f64 = 0.9;
 /// Particle shifting (Sun et al. 2017; Lind et al. 2012): adds to each fluid particle's drift
 /// correction u_s,i = −A h U Σ_j [1 + 0.2 (W_ij/W(Δx))⁴] ∇_i W_ij m_j/ρ_j, a velocity down
 /// the gradient of particle concentration. Every kind of neighbour counts, so walls and
-/// nozzle buffers fill the support; particles with a truncated support keep u_s = 0.
+/// nozzle buffers fill the support; particles with a truncated support keep u_s = 0, or with
+/// `tangential_at_surface` (Lind et al. 2012) keep only its part normal to their colour
+/// gradient Σ_j V_j ∇_i W_ij: they are evened out along the surface, not moved across it.
 ///
 /// A shifted particle no longer moves with the fluid, so the rates it carries get the
 /// convective terms of that relative motion, a_i += (u_s·∇)v and dρ_i/dt += u_s·∇ρ, with
@@ -237,6 +239,7 @@ pub fn shifting_pass<K: Kernel, const D: usize>(
                 let mut grad_v = nalgebra::SMatrix::<f64, D, D>::zeros();
                 let mut grad_rho = Vector::<D>::zeros();
                 let mut sum = w0 * p.m[i] / rho_i;
+                let mut colour = Vector::<D>::zeros();
                 grid.for_each_neighbor_with(&p.x, i, &mut cells, |j, xij, r2| {
                     if j == i {
                         return;
@@ -249,13 +252,23 @@ pub fn shifting_pass<K: Kernel, const D: usize>(
                     let gw = xij * (kernel.dw_over_r(r) * vol);
                     sum += w * vol;
                     conc += gw * (1.0 + 0.2 * f2 * f2);
+                    colour += gw;
                     grad_v += (p.v_visc[j] - vi) * gw.transpose();
                     if p.kind[j] == Kind::Fluid {
                         grad_rho += gw * (p.rho_eval[j] - rho_i);
                     }
                 });
-                if sum >= SHIFT_SURFACE_KERNEL_SUM {
-                    let us = conc * -s.scale;
+                let mut us = conc * -s.scale;
+                let shifted = if sum >= SHIFT_SURFACE_KERNEL_SUM {
+                    true
+                } else if s.tangential_at_surface && colour.norm_squared() > 0.0 {
+                    let nrm = colour / colour.norm();
+                    us -= nrm * nrm.dot(&us);
+                    true
+                } else {
+                    false
+                };
+                if shifted {
                     drift[o] += us;
                     a[o] += grad_v * us;
                     drho[o] += grad_rho.dot(&us);

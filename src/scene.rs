@@ -283,8 +283,8 @@ impl Default for Terms {
 /// Particle shifting (Sun et al. 2017, the δ+-SPH form of Lind et al. 2012): fluid particles
 /// drift with an extra velocity −A h U Σ_j [1 + 0.2 (W_ij/W(Δx))⁴] ∇_i W_ij m_j/ρ_j that moves
 /// them from crowded to sparse regions, which keeps the particle distribution regular where
-/// the pressure is negative. Meant for confined flows: particles with a truncated kernel (a
-/// free surface) are not shifted. The shift is capped so that D Δt/h² ≤ 0.1 at the acoustic
+/// the pressure is negative. Particles with a truncated kernel (a free surface) are not
+/// shifted, or only along the surface (`free_surface = "tangential"`). The shift is capped so that D Δt/h² ≤ 0.1 at the acoustic
 /// Δt (`model::MAX_SHIFT_DIFFUSION_NUMBER`).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -297,14 +297,33 @@ pub struct Shifting {
     /// U (m/s), the flow's largest speed; defaults to eos.v_ref (or the jet speed).
     #[serde(default)]
     pub reference_speed: Option<f64>,
+    /// What particles with a truncated kernel (a free surface) do.
+    #[serde(default)]
+    pub free_surface: ShiftFreeSurface,
 }
 fn d_shift_coefficient() -> f64 {
     4.0
 }
 impl Default for Shifting {
     fn default() -> Self {
-        Self { enabled: false, coefficient: d_shift_coefficient(), reference_speed: None }
+        Self {
+            enabled: false,
+            coefficient: d_shift_coefficient(),
+            reference_speed: None,
+            free_surface: ShiftFreeSurface::default(),
+        }
     }
+}
+
+/// Shifting at a free surface: `skip` (not shifted, the default) or `tangential` (Lind et al.
+/// 2012: the shift projected onto the plane normal to the colour gradient Σ_j V_j ∇_i W_ij, so
+/// that the particles are evened out along the surface without being moved across it).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShiftFreeSurface {
+    #[default]
+    Skip,
+    Tangential,
 }
 
 /// Density diffusion (Molteni & Colagrossi 2009) with the hydrostatic part of the density

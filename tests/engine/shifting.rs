@@ -1,6 +1,7 @@
 //! Particle shifting: silent on a regular lattice, pushes particles from crowded to sparse
-//! regions (so a disordered lattice relaxes), leaves free-surface particles alone, and carries
-//! the convective correction (u_s·∇)v of the relative motion.
+//! regions (so a disordered lattice relaxes), leaves free-surface particles alone or (with
+//! `free_surface = "tangential"`) shifts them only along the surface, and carries the
+//! convective correction (u_s·∇)v of the relative motion.
 
 use sphjet::math::Vector;
 use sphjet::{Scene, Simulation};
@@ -103,22 +104,29 @@ fn shift_points_away_from_a_crowded_neighbour_and_relaxes_disorder() {
     assert!(after < 0.5 * before, "disorder {before:.4} → {after:.4}");
 }
 
-#[test]
-fn free_surface_particles_are_not_shifted() {
-    // A 2-D block in a large box, no walls, no gravity: the outer rows have a truncated kernel.
+/// A 2-D block in a large box, no walls, no gravity, shifting on with `free_surface` = `mode`:
+/// the outer rows have a truncated kernel.
+fn free_block(mode: &str) -> Scene {
+    let mode = format!("\"{mode}\"");
     let o = ov(&[
         ("dx", "0.01"),
         ("gravity", "[0.0, 0.0]"),
         ("block.0.initial", "\"uniform\""),
         ("terms.shifting.enabled", "true"),
         ("terms.shifting.reference_speed", "1.0"),
+        ("terms.shifting.free_surface", &mode),
         ("viscosity", "0.0"),
     ]);
     let mut scene = Scene::load("dam-break-2d", &o).unwrap();
     scene.wall_boxes.clear();
     scene.domain.min = vec![-1.0, -1.0];
     scene.domain.max = vec![2.0, 2.0];
-    let s = Simulation::<2>::new(scene).unwrap();
+    scene
+}
+
+#[test]
+fn free_surface_particles_are_not_shifted() {
+    let s = Simulation::<2>::new(free_block("skip")).unwrap();
     let p = &s.particles;
     let (lo, hi) =
         p.x.iter()
@@ -201,4 +209,57 @@ fn shift_diffusion_number_is_capped() {
             assert!((sh.scale - uncapped).abs() <= 1e-6 * uncapped, "K = {k}: scale {} against {uncapped}", sh.scale);
         }
     }
+}
+
+#[test]
+fn tangential_mode_shifts_surface_particles_only_along_the_surface() {
+    use sphjet::kernel::{CubicSpline, Kernel};
+    // The same block; one particle of the top row, away from the corners, moved by 0.3 Δx
+    // along the row towards its right-hand neighbour.
+    let mut s = Simulation::<2>::new(free_block("tangential")).unwrap();
+    let dx = s.model.dx;
+    let (top, mid) = {
+        let x = &s.particles.x;
+        let top = x.iter().map(|x| x[1]).fold(f64::MIN, f64::max);
+        let (xmin, xmax) = x.iter().fold((f64::MAX, f64::MIN), |(l, h), x| (l.min(x[0]), h.max(x[0])));
+        (top, 0.5 * (xmin + xmax))
+    };
+    let k = (0..s.particles.len())
+        .filter(|&i| s.particles.x[i][1] == top)
+        .min_by(|&a, &b| (s.particles.x[a][0] - mid).abs().total_cmp(&(s.particles.x[b][0] - mid).abs()))
+        .unwrap();
+    let id = s.particles.id[k];
+    s.particles.x[k][0] += 0.3 * dx;
+    s.evaluate().unwrap();
+    let p = &s.particles;
+    let i = (0..p.len()).find(|&i| p.id[i] == id).unwrap();
+    // Its colour gradient Σ_j V_j ∇_i W_ij by brute force: the shift must be normal to it.
+    let kernel = CubicSpline::new(s.model.h, 2);
+    let mut colour = Vector::<2>::zeros();
+    for j in 0..p.len() {
+        let xij = p.x[i] - p.x[j];
+        let r = xij.norm();
+        if j != i && r < kernel.support() {
+            colour += xij * (kernel.dw_over_r(r) * p.m[j] / p.rho_eval[j]);
+        }
+    }
+    let u = p.drift[i];
+    let n = colour.normalize();
+    assert!(u.norm() > 0.0, "the displaced surface particle is not shifted");
+    assert!(u.dot(&n).abs() < 1e-12 * u.norm(), "u_s = {u:?} has a component {:e} along n = {n:?}", u.dot(&n));
+    // Back along the row, away from the neighbour it crowds.
+    assert!(u[0] < 0.0, "u_s = {u:?}");
+    // The undisturbed top row, 4 h or more from the displaced particle and from the block's
+    // ends: no shift (its concentration gradient is normal to the surface and projected out).
+    let (xmin, xmax) = p.x.iter().fold((f64::MAX, f64::MIN), |(l, h), x| (l.min(x[0]), h.max(x[0])));
+    let reach = 4.0 * s.model.h;
+    let mut checked = 0;
+    for j in 0..p.len() {
+        let xj = p.x[j][0];
+        if p.x[j][1] == top && (xj - p.x[i][0]).abs() > reach && xj - xmin > reach && xmax - xj > reach {
+            assert!(p.drift[j].norm() < 1e-10, "top-row particle at {:?} shifted by {:?}", p.x[j], p.drift[j]);
+            checked += 1;
+        }
+    }
+    assert!(checked > 10, "{checked} top-row particles checked");
 }
