@@ -104,9 +104,10 @@ fn shift_points_away_from_a_crowded_neighbour_and_relaxes_disorder() {
     assert!(after < 0.5 * before, "disorder {before:.4} → {after:.4}");
 }
 
-/// A 2-D block in a large box, no walls, no gravity, shifting on with `free_surface` = `mode`:
-/// the outer rows have a truncated kernel.
-fn free_block(mode: &str) -> Scene {
+/// A 2-D block `width` m wide in a large box, no walls, no gravity, shifting on with
+/// `free_surface` = `mode`: the outer rows have a truncated kernel.
+fn free_block(mode: &str, width: f64) -> Scene {
+    let max = format!("[{width}, 0.292]");
     let mode = format!("\"{mode}\"");
     let o = ov(&[
         ("dx", "0.01"),
@@ -116,6 +117,7 @@ fn free_block(mode: &str) -> Scene {
         ("terms.shifting.reference_speed", "1.0"),
         ("terms.shifting.free_surface", &mode),
         ("viscosity", "0.0"),
+        ("block.0.max", &max),
     ]);
     let mut scene = Scene::load("dam-break-2d", &o).unwrap();
     scene.wall_boxes.clear();
@@ -126,7 +128,7 @@ fn free_block(mode: &str) -> Scene {
 
 #[test]
 fn free_surface_particles_are_not_shifted() {
-    let s = Simulation::<2>::new(free_block("skip")).unwrap();
+    let s = Simulation::<2>::new(free_block("skip", 0.146)).unwrap();
     let p = &s.particles;
     let (lo, hi) =
         p.x.iter()
@@ -216,7 +218,7 @@ fn tangential_mode_shifts_surface_particles_only_along_the_surface() {
     use sphjet::kernel::{CubicSpline, Kernel};
     // The same block; one particle of the top row, away from the corners, moved by 0.3 Δx
     // along the row towards its right-hand neighbour.
-    let mut s = Simulation::<2>::new(free_block("tangential")).unwrap();
+    let mut s = Simulation::<2>::new(free_block("tangential", 0.4)).unwrap();
     let dx = s.model.dx;
     let (top, mid) = {
         let x = &s.particles.x;
@@ -249,10 +251,11 @@ fn tangential_mode_shifts_surface_particles_only_along_the_surface() {
     assert!(u.dot(&n).abs() < 1e-12 * u.norm(), "u_s = {u:?} has a component {:e} along n = {n:?}", u.dot(&n));
     // Back along the row, away from the neighbour it crowds.
     assert!(u[0] < 0.0, "u_s = {u:?}");
-    // The undisturbed top row, 4 h or more from the displaced particle and from the block's
-    // ends: no shift (its concentration gradient is normal to the surface and projected out).
+    // The undisturbed top row, beyond the support 2 h of the displaced particle and of the
+    // block's ends: no shift (its concentration gradient is normal to the surface and
+    // projected out).
     let (xmin, xmax) = p.x.iter().fold((f64::MAX, f64::MIN), |(l, h), x| (l.min(x[0]), h.max(x[0])));
-    let reach = 4.0 * s.model.h;
+    let reach = 2.0 * s.model.h + 1e-9;
     let mut checked = 0;
     for j in 0..p.len() {
         let xj = p.x[j][0];
