@@ -203,6 +203,13 @@ impl PySimulation {
     }
 }
 
+impl PySimulation {
+    /// One real value per particle, as [`PySimulation::real_array`] checks it.
+    fn real_values(&self, py: Python<'_>, field: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+        Ok(self.real_array(py, field, v, false)?.into_iter().map(|r| r[0]).collect())
+    }
+}
+
 /// Rows of `D` components as vectors (the caller checked the width).
 fn to_vectors<const D: usize>(rows: &[Vec<f64>]) -> Vec<crate::math::Vector<D>> {
     rows.iter().map(|r| crate::math::Vector::<D>::from_fn(|a, _| r[a])).collect()
@@ -454,19 +461,17 @@ impl PySimulation {
     /// follows from the equation of state. Rates are re-evaluated.
     #[setter]
     fn set_density(&mut self, py: Python<'_>, rho: &Bound<'_, PyAny>) -> PyResult<()> {
-        let rows = self.real_array(py, "density", rho, false)?;
-        let flat: Vec<f64> = rows.into_iter().map(|r| r[0]).collect();
+        let values = self.real_values(py, "density", rho)?;
         let inner = &mut self.inner;
-        py.detach(|| with_sim!(inner, s => s.set_fluid_density(&flat))).map_err(to_py)
+        py.detach(|| with_sim!(inner, s => s.set_fluid_density(&values))).map_err(to_py)
     }
     /// Replace the fluid pressures (N values; wall and nozzle rows are ignored) through the
     /// inverse equation of state (the density is what is stored). Rates are re-evaluated.
     #[setter]
     fn set_pressure(&mut self, py: Python<'_>, p: &Bound<'_, PyAny>) -> PyResult<()> {
-        let rows = self.real_array(py, "pressure", p, false)?;
-        let flat: Vec<f64> = rows.into_iter().map(|r| r[0]).collect();
+        let values = self.real_values(py, "pressure", p)?;
         let inner = &mut self.inner;
-        py.detach(|| with_sim!(inner, s => s.set_fluid_pressure(&flat))).map_err(to_py)
+        py.detach(|| with_sim!(inner, s => s.set_fluid_pressure(&values))).map_err(to_py)
     }
     #[getter]
     fn density(&self, py: Python<'_>) -> Py<PyArray1<f64>> {

@@ -185,16 +185,21 @@ def sphjet_cmd(*args):
     return [sys.executable, "-m", "sphjet.cli", *args]
 
 
-def test_ctrl_c_stops_cleanly_with_checkpoints_and_a_rerun_completes(tmp_path):
+@pytest.mark.parametrize("to", ["group", "client"])
+def test_ctrl_c_stops_cleanly_with_checkpoints_and_a_rerun_completes(tmp_path, to):
     spec = sweep_file(tmp_path, 0.6)
     out = tmp_path / "out"
-    # Ctrl-C at a terminal signals the whole process group: the client, the workers, the runs.
+    # Ctrl-C at a terminal signals the whole process group (the client, the workers, the
+    # runs); `kill -INT PID` only the client, which then stops the runs through a Dask Event.
     proc = subprocess.Popen(sphjet_cmd("sweep", str(spec), "--out", str(out), "--workers", "2"), cwd=tmp_path, stderr=subprocess.PIPE, text=True, start_new_session=True)
     folders = [out / "runs" / "dx=0.005", out / "runs" / "dx=0.006"]
     deadline = time.time() + 120
     while not all((f / "checkpoint.sphjet").exists() for f in folders) and time.time() < deadline and proc.poll() is None:
         time.sleep(0.1)
-    os.killpg(proc.pid, signal.SIGINT)
+    if to == "group":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "Traceback" not in err, err

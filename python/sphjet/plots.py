@@ -126,7 +126,7 @@ def speed_error_plot(records, path, title):
     plt.close(fig)
 
 
-def sweep_plot(table, x, y, path, hue=None, title="", logx=False, logy=False):
+def sweep_plot(table, x, y, path, hue=None, title="", logx=False, logy=False, xlabel=None, ylabel=None):
     """A collected value ``y`` against a swept key ``x`` from a sweep's results table (a
     pandas DataFrame, as ``sphjet.sweep`` returns it), one line per value of ``hue``;
     only completed runs. Written to ``path`` (PNG)."""
@@ -144,8 +144,8 @@ def sweep_plot(table, x, y, path, hue=None, title="", logx=False, logy=False):
         ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(xlabel or x)
+    ax.set_ylabel(ylabel or y)
     if hue is not None:
         ax.legend(fontsize=8)
     ax.set_title(title or f"{y} against {x}")
