@@ -177,10 +177,11 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
     let gmag = g.norm();
     for (bi, b) in s.blocks.iter().enumerate() {
         let counts: [isize; D] = std::array::from_fn(|a| axis_count(b.min[a], b.max[a], dx) as isize);
-        let mut vel = Vector::<D>::zeros();
+        let mut vel0 = Vector::<D>::zeros();
         for (a, v) in b.velocity.iter().enumerate() {
-            vel[a] = *v;
+            vel0[a] = *v;
         }
+        let (grad, centre) = (b.field_gradient::<D>(), Vector::<D>::from_fn(|a, _| b.field_centre(a)));
         // The free surface of a hydrostatic block: its corner farthest against gravity.
         let ghat = if gmag > 0.0 { g / gmag } else { g };
         let surface: Vec<f64> = (0..D).map(|a| if ghat[a] < 0.0 { b.max[a] } else { b.min[a] }).collect();
@@ -202,6 +203,7 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
             if !inside(&x) {
                 return;
             }
+            let vel = vel0 + grad * (x - centre);
             let (v, rho) = match b.initial {
                 Initial::Uniform => (vel, eos.rho0),
                 Initial::Hydrostatic => {

@@ -557,6 +557,52 @@ pub struct FluidBlock {
     /// Peak speed U of the Taylor-Green initial field.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
+    /// A linear velocity field added to `velocity`: v += G (x − c), G given row by row
+    /// (G[a][b] = ∂v_a/∂x_b, 1/s), c = `velocity_centre`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub velocity_gradient: Vec<Vec<f64>>,
+    /// A rigid rotation added to `velocity`: v += ω × (x − c), ω in rad/s (one component in
+    /// 2-D, about the out-of-plane axis; three in 3-D).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub angular_velocity: Vec<f64>,
+    /// The point c about which `velocity_gradient` and `angular_velocity` act (default: the
+    /// centre of the block's box).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub velocity_centre: Vec<f64>,
+}
+
+impl FluidBlock {
+    /// The velocity field's gradient: `velocity_gradient` plus the rotation's antisymmetric part.
+    pub fn field_gradient<const D: usize>(&self) -> nalgebra::SMatrix<f64, D, D> {
+        let mut g = nalgebra::SMatrix::<f64, D, D>::zeros();
+        for (a, row) in self.velocity_gradient.iter().enumerate() {
+            for (b, v) in row.iter().enumerate() {
+                g[(a, b)] = *v;
+            }
+        }
+        match (D, self.angular_velocity.as_slice()) {
+            (2, [w]) => {
+                g[(0, 1)] -= w;
+                g[(1, 0)] += w;
+            }
+            (3, [wx, wy, wz]) => {
+                // ω × r = [[0, −ωz, ωy], [ωz, 0, −ωx], [−ωy, ωx, 0]] r
+                g[(0, 1)] -= wz;
+                g[(0, 2)] += wy;
+                g[(1, 0)] += wz;
+                g[(1, 2)] -= wx;
+                g[(2, 0)] -= wy;
+                g[(2, 1)] += wx;
+            }
+            _ => {}
+        }
+        g
+    }
+
+    /// The point the linear field acts about.
+    pub fn field_centre(&self, a: usize) -> f64 {
+        self.velocity_centre.get(a).copied().unwrap_or(0.5 * (self.min[a] + self.max[a]))
+    }
 }
 fn d_shape() -> Shape {
     Shape::Box
@@ -1127,6 +1173,32 @@ impl Scene {
             vector(&f("min"), &b.min, d, false)?;
             vector(&f("max"), &b.max, d, false)?;
             vector(&f("velocity"), &b.velocity, d, true)?;
+            vector(&f("velocity_centre"), &b.velocity_centre, d, true)?;
+            if !b.velocity_gradient.is_empty() {
+                if b.velocity_gradient.len() != d || b.velocity_gradient.iter().any(|r| r.len() != d) {
+                    return Err(Error::input(
+                        f("velocity_gradient"),
+                        format!("expected {d} rows of {d} numbers (∂v_a/∂x_b in 1/s, dim = {d})"),
+                    ));
+                }
+                for row in &b.velocity_gradient {
+                    vector(&f("velocity_gradient"), row, d, false)?;
+                }
+            }
+            let spin = if d == 2 { 1 } else { 3 };
+            if !b.angular_velocity.is_empty() {
+                if b.angular_velocity.len() != spin {
+                    return Err(Error::input(
+                        f("angular_velocity"),
+                        format!(
+                            "expected {spin} component{} in {d}-D (rad/s), got {}",
+                            if spin == 1 { "" } else { "s" },
+                            b.angular_velocity.len()
+                        ),
+                    ));
+                }
+                vector(&f("angular_velocity"), &b.angular_velocity, spin, false)?;
+            }
             for a in 0..d {
                 if b.max[a] - b.min[a] < self.dx * (1.0 - 1e-9) {
                     return Err(Error::input(

@@ -10,6 +10,7 @@ mod eos;
 mod fuzz_scenes;
 mod guards;
 mod hydrostatic;
+mod initial_state;
 mod kernels;
 mod layout;
 mod neighbors;
