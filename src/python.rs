@@ -104,27 +104,17 @@ fn sim_time<const D: usize>(s: &crate::Simulation<D>) -> f64 {
 
 /// The state at a step boundary, as `Simulation.run(callback=f)` hands it to `f`: copies of
 /// the clock and the particle arrays (in the cell order of that step; `ids` follow particles).
-#[pyclass(module = "sphjet._core", name = "StepState", frozen)]
+#[pyclass(module = "sphjet._core", name = "StepState", frozen, get_all)]
 pub struct StepState {
-    #[pyo3(get)]
     time: f64,
-    #[pyo3(get)]
     dt: f64,
-    #[pyo3(get)]
     n_steps: u64,
-    #[pyo3(get)]
     positions: Py<PyArray2<f64>>,
-    #[pyo3(get)]
     velocities: Py<PyArray2<f64>>,
-    #[pyo3(get)]
     density: Py<PyArray1<f64>>,
-    #[pyo3(get)]
     pressure: Py<PyArray1<f64>>,
-    #[pyo3(get)]
     mass: Py<PyArray1<f64>>,
-    #[pyo3(get)]
     kind: Py<PyArray1<u8>>,
-    #[pyo3(get)]
     ids: Py<PyArray1<u64>>,
 }
 
