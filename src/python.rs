@@ -95,13 +95,6 @@ fn vectors<const D: usize>(py: Python<'_>, v: &[crate::math::Vector<D>]) -> Py<P
     Array2::from_shape_vec((v.len(), D), flat).expect("shape").into_pyarray(py).unbind()
 }
 
-fn sim_steps<const D: usize>(s: &crate::Simulation<D>) -> u64 {
-    s.n_steps
-}
-fn sim_time<const D: usize>(s: &crate::Simulation<D>) -> f64 {
-    s.time
-}
-
 /// The state at a step boundary, as `Simulation.run(callback=f)` hands it to `f`: copies of
 /// the clock and the particle arrays (in the cell order of that step; `ids` follow particles).
 #[pyclass(module = "sphjet._core", name = "StepState", frozen, get_all)]
@@ -166,9 +159,9 @@ impl Progress {
 }
 
 impl PySimulation {
-    /// A real array-like as rows: shape N × dim (`vectors`) or N, converted to float64; a
-    /// one-line ValueError naming `field` for any other dtype or shape.
-    fn real_array(&self, py: Python<'_>, field: &str, v: &Bound<'_, PyAny>, vectors: bool) -> PyResult<Vec<Vec<f64>>> {
+    /// A real array-like of shape N × dim (`vectors`) or N, converted to float64 and
+    /// flattened; a one-line ValueError naming `field` for any other dtype or shape.
+    fn real_array(&self, py: Python<'_>, field: &str, v: &Bound<'_, PyAny>, vectors: bool) -> PyResult<Vec<f64>> {
         let n = self.n_particles();
         let dim = self.dim();
         let want = if vectors { format!("({n}, {dim})") } else { format!("({n},)") };
@@ -187,22 +180,13 @@ impl PySimulation {
         }
         let arr: PyReadonlyArray1<'_, f64> =
             np.call_method1("ascontiguousarray", (given, "float64"))?.call_method0("ravel")?.extract()?;
-        let flat = arr.as_slice().map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?;
-        let width = if vectors { dim } else { 1 };
-        Ok(flat.chunks(width).map(|c| c.to_vec()).collect())
+        Ok(arr.as_slice().map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?.to_vec())
     }
 }
 
-impl PySimulation {
-    /// One real value per particle, as [`PySimulation::real_array`] checks it.
-    fn real_values(&self, py: Python<'_>, field: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-        Ok(self.real_array(py, field, v, false)?.into_iter().map(|r| r[0]).collect())
-    }
-}
-
-/// Rows of `D` components as vectors (the caller checked the width).
-fn to_vectors<const D: usize>(rows: &[Vec<f64>]) -> Vec<crate::math::Vector<D>> {
-    rows.iter().map(|r| crate::math::Vector::<D>::from_fn(|a, _| r[a])).collect()
+/// A flat row-major array of `D`-component rows as vectors (the caller checked the shape).
+fn to_vectors<const D: usize>(flat: &[f64]) -> Vec<crate::math::Vector<D>> {
+    flat.chunks_exact(D).map(crate::math::Vector::<D>::from_column_slice).collect()
 }
 
 #[pymethods]
@@ -347,8 +331,8 @@ impl PySimulation {
         // One closure per dimension (the callback sees the simulation of the step).
         macro_rules! between {
             () => {
-                |sim: &_| {
-                    let due = callback.as_ref().is_some_and(|(_, every)| sim_steps(sim) % every == 0);
+                |sim: &crate::Simulation<_>| {
+                    let due = callback.as_ref().is_some_and(|(_, every)| sim.n_steps % every == 0);
                     if !due && polled.elapsed() < Duration::from_millis(100) {
                         return Control::Continue;
                     }
@@ -362,7 +346,7 @@ impl PySimulation {
                             py.check_signals()?;
                             if reported.elapsed() > Duration::from_millis(500) {
                                 reported = Instant::now();
-                                progress.report(py, sim_time(sim), t_end, false)?;
+                                progress.report(py, sim.time, t_end, false)?;
                             }
                         }
                         Ok::<(), PyErr>(())
@@ -451,7 +435,7 @@ impl PySimulation {
     /// follows from the equation of state. Rates are re-evaluated.
     #[setter]
     fn set_density(&mut self, py: Python<'_>, rho: &Bound<'_, PyAny>) -> PyResult<()> {
-        let values = self.real_values(py, "density", rho)?;
+        let values = self.real_array(py, "density", rho, false)?;
         let inner = &mut self.inner;
         py.detach(|| with_sim!(inner, s => s.set_fluid_density(&values))).map_err(to_py)
     }
@@ -459,7 +443,7 @@ impl PySimulation {
     /// inverse equation of state (the density is what is stored). Rates are re-evaluated.
     #[setter]
     fn set_pressure(&mut self, py: Python<'_>, p: &Bound<'_, PyAny>) -> PyResult<()> {
-        let values = self.real_values(py, "pressure", p)?;
+        let values = self.real_array(py, "pressure", p, false)?;
         let inner = &mut self.inner;
         py.detach(|| with_sim!(inner, s => s.set_fluid_pressure(&values))).map_err(to_py)
     }

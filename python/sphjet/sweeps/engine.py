@@ -102,6 +102,7 @@ class Progress:
         self.started = time.perf_counter()
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self._last = ""
+        self._printed = -1  # the count of runs done at the last line printed (not a terminal)
 
     def update(self, running: int, final: bool = False) -> None:
         left = self.total - self.done
@@ -112,7 +113,7 @@ class Progress:
         line = f"{self.label}: {self.done}/{self.total} done, {running} running, {self.failed} failed{eta}"
         if self.tty:
             print("\r" + line.ljust(len(self._last)), end="\n" if final else "", file=self.stream, flush=True)
-        elif line != self._last and (final or self.done != getattr(self, "_printed", -1)):
+        elif line != self._last and (final or self.done != self._printed):
             print(line, file=self.stream, flush=True)
             self._printed = self.done
         self._last = line
