@@ -3,7 +3,7 @@
 //!
 //! Between steps the state is the scene, the clock (t, Δt, step count), every particle array
 //! in its current (cell-sorted) order including the rates of the last evaluation, and the
-//! sources' counters (released particles, mass balance, probe crossings). The neighbour grid
+//! sources' counters (released particles, mass balance, probe crossings) and the gauges' samples. The neighbour grid
 //! is not saved: every step rebuilds it from the positions with a stable sort, so the order
 //! the file restores is all it needs.
 //!
@@ -33,7 +33,7 @@ use std::path::Path;
 
 pub const MAGIC: &[u8; 8] = b"SPHJETCK";
 /// Bump whenever the layout or the meaning of a section changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The checkpoint's file name inside a run's output folder.
 pub const FILE_NAME: &str = "checkpoint.sphjet";
 
@@ -261,6 +261,8 @@ pub fn write_to<const D: usize>(
         .collect();
     out.section("crossings", &rows)?;
     out.section("crossings.origin", &src.crossings.iter().map(|c| c.origin).collect::<Vec<u16>>())?;
+    out.section("gauges.next", &[sim.gauges.next])?;
+    out.section("gauges.rows", &sim.gauges.rows)?;
     let sum = out.sum.value();
     out.w.write_all(&sum.to_le_bytes())?;
     out.w.flush()
@@ -378,6 +380,8 @@ fn restore<const D: usize>(header: &serde_json::Value, rd: &mut Reader<'_>) -> R
             origin,
         })
         .collect();
+    let next = rd.section::<u64>("gauges.next", Some(1))?[0];
+    let gauge_rows = rd.section::<f64>("gauges.rows", None)?;
     let computed = rd.sum.value();
     let mut tail = [0u8; 8];
     rd.r.read_exact(&mut tail).map_err(|_| rd.corrupt("truncated (no checksum); the file is incomplete"))?;
@@ -388,6 +392,11 @@ fn restore<const D: usize>(header: &serde_json::Value, rd: &mut Reader<'_>) -> R
         return Err(rd.corrupt("trailing bytes after the checksum"));
     }
     let mut sim = Simulation::assemble(scene, model, p, sources);
+    let width = sim.gauges.columns(D).len();
+    if gauge_rows.len() % width != 0 || (gauge_rows.len() / width) as u64 != next {
+        return Err(rd.corrupt("section `gauges.rows`: not one row of the scene's gauges per sample taken"));
+    }
+    (sim.gauges.next, sim.gauges.rows) = (next, gauge_rows);
     sim.time = clock[0];
     sim.dt = clock[1];
     sim.n_steps = counters[0];

@@ -12,6 +12,7 @@ pub mod cli;
 pub mod disorder;
 pub mod eos;
 pub mod error;
+pub mod gauges;
 pub mod grid;
 pub mod io;
 pub mod kernel;

@@ -523,6 +523,19 @@ impl PySimulation {
         let n = rows.len() / crate::io::CROSSING_COLUMNS.len();
         Array2::from_shape_vec((n, crate::io::CROSSING_COLUMNS.len()), rows).expect("shape").into_pyarray(py).unbind()
     }
+    /// The gauges' samples so far, as gauges.csv holds them: a dict of 1-D arrays keyed by
+    /// column (`time`, `NAME.pressure`, ..., `NAME.elevation`); NaN where a gauge was dry.
+    fn gauges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        with_sim!(&self.inner, s => {
+            let columns = if s.gauges.is_empty() { Vec::new() } else { s.gauges.columns(s.scene.dim) };
+            for (c, name) in columns.iter().enumerate() {
+                let col: Vec<f64> = s.gauges.rows.iter().skip(c).step_by(columns.len()).copied().collect();
+                d.set_item(name, col.into_pyarray(py))?;
+            }
+        });
+        Ok(d)
+    }
     /// Per nozzle: diameter, speed, number of lattice columns, particle mass, mass flux, released count.
     fn nozzles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);

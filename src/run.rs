@@ -4,7 +4,8 @@
 //! keeps there: the frames and run.pvd ([`Output`]), the scene copy (scene.toml), checkpoints
 //! on a schedule, the last good state after a numerical fault (replayed from the newest
 //! checkpoint), the closing frame and final checkpoint (on completion and on a stop),
-//! summary.json and, for probe scenes, crossings.npy. The caller's callback runs between
+//! summary.json, for probe scenes crossings.npy, and for scenes with gauges gauges.csv and
+//! gauges.json. The caller's callback runs between
 //! steps and can stop the run at that step boundary (the CLI polls its Ctrl-C flag there,
 //! Python its signals). Post-processing belongs to the caller, after [`drive`] returns: the
 //! Python package runs the jets diagnostics on the finished folder (`sphjet.post.post_process`).
@@ -58,12 +59,14 @@ pub struct RunOptions {
 
 /// The files a run writes into its folder (frames/ is a folder), and so the files that a
 /// forced new run removes: a user's other files in the folder are left alone.
-pub const RUN_FILES: [&str; 8] = [
+pub const RUN_FILES: [&str; 10] = [
     "frames",
     "run.pvd",
     "summary.json",
     checkpoint::FILE_NAME,
     "crossings.npy",
+    "gauges.csv",
+    "gauges.json",
     "scene.toml",
     "views.png",
     "views.gif",
@@ -339,6 +342,9 @@ pub fn drive<const D: usize>(
         let rows = crossing_rows(&sim.sources.crossings);
         write_npy(&f.output.dir.join("crossings.npy"), &rows, CROSSING_COLUMNS.len())?;
     }
+    if !sim.gauges.is_empty() {
+        sim.gauges.write_files(&f.output.dir, D)?;
+    }
     run.and(failure)?;
     report(format_args!(
         "sphjet: {} {status}: {} particles, {steps} steps to t = {:.4e} s in {wall:.2} s ({:.3e} particle-steps/s, {} threads), {} frames in {}",
@@ -397,6 +403,7 @@ fn write_summary<const D: usize>(
             "released": n.released,
         })).collect::<Vec<_>>(),
         "crossings_columns": CROSSING_COLUMNS,
+        "gauge_samples": sim.gauges.n_samples(D),
     });
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::io("summary.json", e))?;
     atomic_write(&output.dir.join("summary.json"), text.as_bytes())

@@ -92,6 +92,39 @@ pub struct Scene {
     /// Flux probes: outward crossings of spheres by post-impingement particles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probes: Option<Probes>,
+    /// Gauges sampled on a fixed clock, `[[gauge]]` in TOML (see `gauges`).
+    #[serde(default, rename = "gauge", skip_serializing_if = "Vec::is_empty")]
+    pub gauges: Vec<GaugeSpec>,
+}
+
+/// What a gauge measures.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum GaugeKind {
+    /// Pressure, density and velocity at `position`: a Shepard-normalised kernel average of
+    /// the fluid particles around it.
+    Point,
+    /// The free-surface height along the vertical line through `position`.
+    Elevation,
+}
+
+/// A gauge: `[[gauge]]` with `name`, `kind`, `position`, sampled every `interval` seconds.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GaugeSpec {
+    /// Column prefix in gauges.csv (`NAME.pressure`, `NAME.elevation`).
+    pub name: String,
+    pub kind: GaugeKind,
+    /// The point (kind = "point") or a point of the vertical line (kind = "elevation").
+    pub position: Vec<f64>,
+    /// Seconds between samples; every gauge of a scene shares one clock. Default: the
+    /// output interval.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interval: Option<f64>,
+    /// kind = "point": the point is dry (its values NaN) when the fluid fills less than this
+    /// fraction of its kernel support (Σ V_j W_j); default 0.1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dry_fraction: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -1152,6 +1185,7 @@ impl Scene {
                 }
             }
         }
+        self.validate_gauges()?;
         if let Some(p) = &self.probes {
             vector("probes.centre", &p.centre, d, false)?;
             positive("probes.impingement_radius", p.impingement_radius)?;
@@ -1260,6 +1294,89 @@ impl Scene {
             }
             if w.inverted {
                 return Err(Error::input(f("inverted"), "not supported yet; expected false"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The gauges' common sampling interval (s): the first stated, else the output interval.
+    pub fn gauge_interval(&self) -> f64 {
+        self.gauges.iter().find_map(|g| g.interval).unwrap_or_else(|| self.output_interval())
+    }
+
+    /// The axis "up" points along for elevation gauges, and its sign: against gravity, or +
+    /// the last axis without gravity. None when gravity is not along one axis.
+    pub fn up_axis(&self) -> Option<(usize, f64)> {
+        let g: Vec<(usize, f64)> = self.gravity.iter().copied().enumerate().filter(|(_, v)| *v != 0.0).collect();
+        match g.as_slice() {
+            [] => Some((self.dim - 1, 1.0)),
+            [(a, v)] => Some((*a, -v.signum())),
+            _ => None,
+        }
+    }
+
+    fn validate_gauges(&self) -> Result<()> {
+        let d = self.dim;
+        let mut names = std::collections::HashSet::new();
+        for (i, g) in self.gauges.iter().enumerate() {
+            let f = |k: &str| format!("gauge.{i}.{k}");
+            let ok_name =
+                !g.name.is_empty() && g.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+            if !ok_name {
+                return Err(Error::input(
+                    f("name"),
+                    format!(
+                        "expected a name of letters, digits, _ or - (a gauges.csv column prefix), got `{}`",
+                        printable(&g.name)
+                    ),
+                ));
+            }
+            if !names.insert(g.name.as_str()) {
+                return Err(Error::input(
+                    f("name"),
+                    format!("`{}` names another gauge too; expected unique names", g.name),
+                ));
+            }
+            vector(&f("position"), &g.position, d, false)?;
+            for a in 0..d {
+                let tol = 1e-9 * (self.domain.max[a] - self.domain.min[a]);
+                if g.position[a] < self.domain.min[a] - tol || g.position[a] > self.domain.max[a] + tol {
+                    return Err(Error::input(
+                        f("position"),
+                        format!(
+                            "expected a point inside the domain [{:?}, {:?}], got {:?}",
+                            self.domain.min, self.domain.max, g.position
+                        ),
+                    ));
+                }
+            }
+            if let Some(t) = g.interval {
+                positive(&f("interval"), t)?;
+                let first = self.gauge_interval();
+                if t != first {
+                    return Err(Error::input(
+                        f("interval"),
+                        format!("all gauges share one sampling clock (gauges.csv has one time column); expected {first}, as the first gauge that states one, or no interval"),
+                    ));
+                }
+            }
+            match (g.kind, g.dry_fraction) {
+                (GaugeKind::Point, Some(t)) if !(t.is_finite() && t > 0.0 && t < 1.0) => {
+                    return Err(Error::input(f("dry_fraction"), format!("expected a number in (0, 1), got {t}")));
+                }
+                (GaugeKind::Elevation, Some(_)) => {
+                    return Err(Error::input(
+                        f("dry_fraction"),
+                        "only for kind = \"point\"; an elevation gauge finds the surface where the fluid fills half the kernel support",
+                    ));
+                }
+                _ => {}
+            }
+            if g.kind == GaugeKind::Elevation && self.up_axis().is_none() {
+                return Err(Error::input(
+                    f("kind"),
+                    "an elevation gauge needs gravity along one axis (or none), to know which way is up",
+                ));
             }
         }
         Ok(())

@@ -15,6 +15,7 @@
 use crate::builder;
 use crate::disorder::{self, Disorder};
 use crate::error::{Error, Result};
+use crate::gauges::Gauges;
 use crate::grid::{Grid, GridSpec};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use crate::math::Vector;
@@ -69,6 +70,8 @@ pub struct Simulation<const D: usize> {
     pub dt: f64,
     pub n_steps: u64,
     pub sources: Sources<D>,
+    /// Gauges and their samples so far.
+    pub gauges: Gauges,
     /// Probe radius of each particle before the drift (probe scenes only).
     r0: Vec<f64>,
     scratch: PermuteScratch<D>,
@@ -145,6 +148,7 @@ impl<const D: usize> Simulation<D> {
             periodic[a] = scene.periodic(a);
         }
         let spec = GridSpec { support: 2.0 * model.h, periodic, lo, hi };
+        let gauges = Gauges::new(&scene);
         Simulation {
             scene,
             model,
@@ -155,6 +159,7 @@ impl<const D: usize> Simulation<D> {
             dt: 0.0,
             n_steps: 0,
             sources,
+            gauges,
             r0: Vec::new(),
             scratch: PermuteScratch::default(),
         }
@@ -248,6 +253,9 @@ impl<const D: usize> Simulation<D> {
         let half = 0.5 * dt;
         let spec = self.spec.clone();
         let t_new = self.time + dt;
+        // Gauges that fall in this step are interpolated between its two ends.
+        let t_old = self.time;
+        let gauges_before = self.gauges.due(t_new).then(|| self.gauge_values());
         let probes = self.sources.has_probes();
         if probes {
             let (src, p) = (&self.sources, &self.particles);
@@ -308,8 +316,19 @@ impl<const D: usize> Simulation<D> {
         self.check_finite()?;
         self.check_domain()?;
         self.check_disorder()?;
+        if let Some(before) = gauges_before {
+            let after = self.gauge_values();
+            self.gauges.record(t_old, &before, self.time, &after);
+        }
         self.dt = self.next_dt();
         self.check_dt()
+    }
+
+    /// The gauges' values on the current state (see [`Gauges::evaluate`]).
+    pub fn gauge_values(&self) -> Vec<f64> {
+        let periodic: [Option<f64>; D] =
+            std::array::from_fn(|a| self.spec.periodic[a].then(|| self.spec.hi[a] - self.spec.lo[a]));
+        self.gauges.evaluate(&self.model, &periodic, &self.particles)
     }
 
     /// guards.min_pair_fraction, when set: the fraction of fluid particles with a close neighbour.

@@ -35,6 +35,12 @@ fn assert_identical<const D: usize>(a: &Simulation<D>, b: &Simulation<D>) {
         assert_eq!(p.p[i].to_bits(), q.p[i].to_bits(), "p of particle {}", p.id[i]);
     }
     assert_eq!(a.sources.crossings, b.sources.crossings);
+    assert_eq!(a.gauges.next, b.gauges.next, "gauge samples");
+    assert_eq!(
+        a.gauges.rows.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        b.gauges.rows.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        "gauge samples"
+    );
     assert_eq!(a.sources.balance, b.sources.balance);
     assert_eq!(
         a.sources.nozzles.iter().map(|n| n.released).collect::<Vec<_>>(),
@@ -62,7 +68,10 @@ fn restart_is_bit_identical<const D: usize>(s: Scene, n: u64, m: u64, tag: &str)
 
 #[test]
 fn dam_break_2d_restart_is_bit_identical() {
-    let s = scene("dam-break-2d", &[("dx", "0.01"), ("terms.xsph.enabled", "true")]);
+    // With gauges, whose samples fall on both sides of the checkpoint.
+    let gauges = r#"[{name = "wall", kind = "point", position = [0.584, 0.02], interval = 0.002},
+                     {name = "level", kind = "elevation", position = [0.07, 0.1]}]"#;
+    let s = scene("dam-break-2d", &[("dx", "0.01"), ("terms.xsph.enabled", "true"), ("gauge", gauges)]);
     restart_is_bit_identical::<2>(s, 60, 60, "db2");
 }
 

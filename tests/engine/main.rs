@@ -8,6 +8,7 @@ mod diffusion;
 mod disorder;
 mod eos;
 mod fuzz_scenes;
+mod gauges;
 mod guards;
 mod hydrostatic;
 mod initial_state;

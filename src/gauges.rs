@@ -1,0 +1,295 @@
+//! Gauges: point probes (pressure, density, velocity) and free-surface elevation, sampled on a
+//! fixed clock without changing the time-step sequence.
+//!
+//! Sample k is taken at t_k = k · interval. A step from t to t + Δt that passes sample times
+//! evaluates the gauges on the states at both ends and interpolates each value linearly in
+//! time; the step itself is never shortened. The samples live in the simulation (and its
+//! checkpoints), so a resumed run's gauges.csv is the unstopped run's.
+//!
+//! Every evaluation visits all particles once per gauge (a brute-force search, parallel,
+//! done at most twice per sample) and sums the contributions in particle-id order, so the
+//! values do not depend on the particles' storage order or the thread count.
+
+use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
+use crate::math::Vector;
+use crate::model::Model;
+use crate::particles::{Kind, Particles};
+use crate::scene::{GaugeKind, GaugeSpec, Scene};
+use rayon::prelude::*;
+
+/// A point gauge is dry (NaN) below this fraction of a full support, Σ V_j W_j, by default.
+pub const DRY_FRACTION: f64 = 0.1;
+/// The free surface seen by an elevation gauge: where the fluid fills half the support.
+pub const SURFACE_FRACTION: f64 = 0.5;
+
+/// The gauges of a scene and the samples taken so far.
+#[derive(Clone, Debug, Default)]
+pub struct Gauges {
+    pub specs: Vec<GaugeSpec>,
+    /// Seconds between samples.
+    pub interval: f64,
+    /// Index of the next sample time.
+    pub next: u64,
+    /// Samples, row by row: time, then each gauge's values in [`Gauges::columns`] order.
+    pub rows: Vec<f64>,
+    /// "Up" for elevation gauges: axis and sign.
+    up: (usize, f64),
+}
+
+impl Gauges {
+    pub fn new(scene: &Scene) -> Self {
+        Gauges {
+            specs: scene.gauges.clone(),
+            interval: scene.gauge_interval(),
+            next: 0,
+            rows: Vec::new(),
+            up: scene.up_axis().unwrap_or((scene.dim - 1, 1.0)),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.specs.is_empty()
+    }
+
+    /// The columns of gauges.csv: `time`, then `NAME.QUANTITY` for every gauge.
+    pub fn columns(&self, dim: usize) -> Vec<String> {
+        let mut c = vec!["time".to_string()];
+        for g in &self.specs {
+            for q in quantities(g.kind, dim) {
+                c.push(format!("{}.{q}", g.name));
+            }
+        }
+        c
+    }
+
+    pub fn n_samples(&self, dim: usize) -> usize {
+        self.rows.len() / self.columns(dim).len()
+    }
+
+    fn sample_time(&self, k: u64) -> f64 {
+        k as f64 * self.interval
+    }
+
+    /// Whether a step that ends at `t_new` passes a sample time not yet taken.
+    pub fn due(&self, t_new: f64) -> bool {
+        !self.is_empty() && self.sample_time(self.next) <= t_new + 1e-9 * self.interval
+    }
+
+    /// Record every sample time in (t0, t1] (and t0 itself for the first sample), linearly
+    /// interpolated between `pre` (the values at t0) and `post` (at t1).
+    pub fn record(&mut self, t0: f64, pre: &[f64], t1: f64, post: &[f64]) {
+        while self.due(t1) {
+            let t = self.sample_time(self.next);
+            let w = if t1 > t0 { ((t - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 1.0 };
+            self.rows.push(t);
+            for (a, b) in pre.iter().zip(post) {
+                // Exact at the ends, so a sample that falls on a step is that step's value.
+                self.rows.push(if w == 0.0 {
+                    *a
+                } else if w == 1.0 {
+                    *b
+                } else {
+                    a + w * (b - a)
+                });
+            }
+            self.next += 1;
+        }
+    }
+
+    /// Every gauge's values on the current state, in column order (time excluded).
+    pub fn evaluate<const D: usize>(&self, model: &Model, periodic: &[Option<f64>; D], p: &Particles<D>) -> Vec<f64> {
+        match model.kernel {
+            KernelKind::Cubic => self.evaluate_with(CubicSpline::new(model.h, D), model, periodic, p),
+            KernelKind::Wendland2 => self.evaluate_with(WendlandC2::new(model.h, D), model, periodic, p),
+        }
+    }
+
+    fn evaluate_with<K: Kernel, const D: usize>(
+        &self,
+        kernel: K,
+        model: &Model,
+        periodic: &[Option<f64>; D],
+        p: &Particles<D>,
+    ) -> Vec<f64> {
+        let mut out = Vec::new();
+        for g in &self.specs {
+            let at = Vector::<D>::from_fn(|a, _| g.position[a]);
+            match g.kind {
+                GaugeKind::Point => {
+                    point(kernel, model, periodic, p, &at, g.dry_fraction.unwrap_or(DRY_FRACTION), &mut out)
+                }
+                GaugeKind::Elevation => out.push(elevation(kernel, model, periodic, p, &at, self.up)),
+            }
+        }
+        out
+    }
+}
+
+/// The quantities of a gauge kind, in column order.
+pub fn quantities(kind: GaugeKind, dim: usize) -> Vec<&'static str> {
+    match kind {
+        GaugeKind::Point => {
+            let mut q = vec!["pressure", "density", "velocity_x", "velocity_y"];
+            if dim == 3 {
+                q.push("velocity_z");
+            }
+            q
+        }
+        GaugeKind::Elevation => vec!["elevation"],
+    }
+}
+
+/// x − y with the minimum image on periodic axes (their period given).
+#[inline]
+fn separation<const D: usize>(x: &Vector<D>, y: &Vector<D>, periodic: &[Option<f64>; D]) -> Vector<D> {
+    let mut d = x - y;
+    for a in 0..D {
+        if let Some(len) = periodic[a] {
+            d[a] -= len * (d[a] / len).round();
+        }
+    }
+    d
+}
+
+/// The fluid particles within the support of `at`, as (id, index, V_j W_j), in id order.
+fn weights<K: Kernel, const D: usize>(
+    kernel: K,
+    periodic: &[Option<f64>; D],
+    p: &Particles<D>,
+    at: &Vector<D>,
+) -> Vec<(u64, usize, f64)> {
+    let support2 = kernel.support() * kernel.support();
+    let mut w: Vec<(u64, usize, f64)> = (0..p.len())
+        .into_par_iter()
+        .filter_map(|j| {
+            if p.kind[j] != Kind::Fluid {
+                return None;
+            }
+            let r2 = separation(at, &p.x[j], periodic).norm_squared();
+            (r2 < support2).then(|| (p.id[j], j, p.m[j] / p.rho[j] * kernel.w(r2.sqrt())))
+        })
+        .collect();
+    w.sort_unstable_by_key(|c| c.0);
+    w
+}
+
+/// Pressure (from each particle's density by the EOS), density and velocity at `at`,
+/// Shepard-normalised: Σ V_j W_j f_j / Σ V_j W_j over fluid particles; NaN when dry.
+fn point<K: Kernel, const D: usize>(
+    kernel: K,
+    model: &Model,
+    periodic: &[Option<f64>; D],
+    p: &Particles<D>,
+    at: &Vector<D>,
+    dry: f64,
+    out: &mut Vec<f64>,
+) {
+    let w = weights(kernel, periodic, p, at);
+    let sum: f64 = w.iter().map(|c| c.2).sum();
+    if sum < dry {
+        out.extend(std::iter::repeat_n(f64::NAN, 2 + D));
+        return;
+    }
+    let mean = |f: &dyn Fn(usize) -> f64| w.iter().map(|&(_, j, wj)| wj * f(j)).sum::<f64>() / sum;
+    out.push(mean(&|j| model.eos.pressure(p.rho[j])));
+    out.push(mean(&|j| p.rho[j]));
+    for a in 0..D {
+        out.push(mean(&|j| p.v[j][a]));
+    }
+}
+
+/// The highest point of the vertical line through `at` where the fluid fills
+/// [`SURFACE_FRACTION`] of the support (Σ V_j W_j), found by a downward march of dx/4 and
+/// bisection; NaN when the line holds no fluid.
+fn elevation<K: Kernel, const D: usize>(
+    kernel: K,
+    model: &Model,
+    periodic: &[Option<f64>; D],
+    p: &Particles<D>,
+    at: &Vector<D>,
+    (up, sign): (usize, f64),
+) -> f64 {
+    let support = kernel.support();
+    // The particles within the support of the line: (id, height along up, squared distance across).
+    let mut near: Vec<(u64, f64, f64, f64)> = (0..p.len())
+        .into_par_iter()
+        .filter_map(|j| {
+            if p.kind[j] != Kind::Fluid {
+                return None;
+            }
+            let mut d = separation(at, &p.x[j], periodic);
+            d[up] = 0.0;
+            let across2 = d.norm_squared();
+            (across2 < support * support).then(|| (p.id[j], sign * p.x[j][up], across2, p.m[j] / p.rho[j]))
+        })
+        .collect();
+    if near.is_empty() {
+        return f64::NAN;
+    }
+    near.sort_unstable_by_key(|c| c.0);
+    let fill = |u: f64| -> f64 {
+        near.iter().map(|&(_, uj, across2, vol)| vol * kernel.w((across2 + (u - uj) * (u - uj)).sqrt())).sum()
+    };
+    let lowest = near.iter().map(|c| c.1).fold(f64::INFINITY, f64::min) - support;
+    let mut above = near.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max) + support;
+    let step = 0.25 * model.dx;
+    let mut below = above - step;
+    while fill(below) < SURFACE_FRACTION {
+        if below < lowest {
+            return f64::NAN;
+        }
+        above = below;
+        below -= step;
+    }
+    for _ in 0..40 {
+        let mid = 0.5 * (above + below);
+        if fill(mid) < SURFACE_FRACTION {
+            above = mid;
+        } else {
+            below = mid;
+        }
+    }
+    sign * 0.5 * (above + below)
+}
+
+impl Gauges {
+    /// gauges.csv (a header of [`Gauges::columns`], a row per sample; NaN where dry) and
+    /// gauges.json (each gauge's name, kind, position, columns; the clock and thresholds), each
+    /// written atomically.
+    pub fn write_files(&self, dir: &std::path::Path, dim: usize) -> crate::Result<()> {
+        let columns = self.columns(dim);
+        let mut csv = columns.join(",");
+        csv.push('\n');
+        for row in self.rows.chunks_exact(columns.len()) {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+            csv.push_str(&cells.join(","));
+            csv.push('\n');
+        }
+        crate::io::atomic_write(&dir.join("gauges.csv"), csv.as_bytes())?;
+        let gauges: Vec<serde_json::Value> = self
+            .specs
+            .iter()
+            .map(|g| {
+                serde_json::json!({
+                    "name": g.name,
+                    "kind": match g.kind { GaugeKind::Point => "point", GaugeKind::Elevation => "elevation" },
+                    "position": g.position,
+                    "columns": quantities(g.kind, dim).iter().map(|q| format!("{}.{q}", g.name)).collect::<Vec<_>>(),
+                    "dry_fraction": (g.kind == GaugeKind::Point).then(|| g.dry_fraction.unwrap_or(DRY_FRACTION)),
+                })
+            })
+            .collect();
+        let axis = ["x", "y", "z"][self.up.0];
+        let meta = serde_json::json!({
+            "interval": self.interval,
+            "samples": self.rows.len() / columns.len(),
+            "columns": columns,
+            "up": format!("{}{axis}", if self.up.1 > 0.0 { "+" } else { "-" }),
+            "surface_fraction": SURFACE_FRACTION,
+            "gauges": gauges,
+            "method": "Shepard-normalised kernel average of the fluid particles (pressure by the EOS from each particle's density); samples interpolated linearly in time between the two steps around each sample time",
+        });
+        let text = serde_json::to_string_pretty(&meta).map_err(|e| crate::Error::io("gauges.json", e))?;
+        crate::io::atomic_write(&dir.join("gauges.json"), text.as_bytes())
+    }
+}
