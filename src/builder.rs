@@ -4,7 +4,7 @@ use crate::eos::Tait;
 use crate::error::{Error, Result};
 use crate::math::Vector;
 use crate::particles::{Kind, Particles};
-use crate::scene::{side_axis, Initial, Scene, Shape, WallBox};
+use crate::scene::{side_axis, Initial, MeshSide, Scene, Shape, WallBox};
 use std::f64::consts::PI;
 
 /// Particles needed by the scene, counted before anything is allocated: box blocks and walls
@@ -15,11 +15,13 @@ use std::f64::consts::PI;
 pub fn estimate_particles(s: &Scene) -> f64 {
     let d = s.dim;
     let mut n = 0.0;
-    for b in &s.blocks {
+    // Mesh blocks and walls are counted by their reader, which refuses a mesh whose lattice
+    // would be too large (sphjet.geometry's max_points).
+    for b in s.blocks.iter().filter(|b| b.mesh.is_none()) {
         n += (0..d).map(|a| axis_count_f(b.min[a], b.max[a], s.dx)).product::<f64>();
     }
     let layers = s.wall_layers() as f64;
-    for w in &s.wall_boxes {
+    for w in s.wall_boxes.iter().filter(|w| w.mesh.is_none()) {
         // Points of the padded box minus those in no enabled side, summed slab by slab (the
         // difference of two products would cancel to nothing for a box of 1e20 spacings):
         // Π o − Π r = Σ_a (Π_{b<a} r_b) (o_a − r_a) (Π_{b>a} o_b).
@@ -162,8 +164,9 @@ fn lattice<const D: usize>(
     }
 }
 
-/// Build all particles of a scene.
-pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
+/// Build all particles of a scene; `more_fluid`: fluid will be added from arrays, so a
+/// scene without blocks or nozzles is not refused.
+pub fn build<const D: usize>(s: &Scene, eos: &Tait, more_fluid: bool) -> Result<Particles<D>> {
     let mut p = Particles::<D>::default();
     // The block or wall box each particle came from, for error messages (see `source_name`).
     let mut source: Vec<u32> = Vec::new();
@@ -175,7 +178,19 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
         Vector::<D>::from_iterator(g)
     };
     let gmag = g.norm();
-    for (bi, b) in s.blocks.iter().enumerate() {
+    for (bi, given) in s.blocks.iter().enumerate() {
+        // A mesh block's points come from its reader; its box is their bounding box.
+        let (b, mesh) = match &given.mesh {
+            Some(path) => {
+                let points = mesh_points::<D>(s, &format!("block.{bi}.mesh"), path, MeshFill::Fluid)?;
+                let mut b = given.clone();
+                b.min = (0..D).map(|a| points.iter().map(|x| x[a]).fold(f64::INFINITY, f64::min) - 0.5 * dx).collect();
+                b.max =
+                    (0..D).map(|a| points.iter().map(|x| x[a]).fold(f64::NEG_INFINITY, f64::max) + 0.5 * dx).collect();
+                (std::borrow::Cow::Owned(b), Some(points))
+            }
+            None => (std::borrow::Cow::Borrowed(given), None),
+        };
         let counts: [isize; D] = std::array::from_fn(|a| axis_count(b.min[a], b.max[a], dx) as isize);
         let mut vel0 = Vector::<D>::zeros();
         for (a, v) in b.velocity.iter().enumerate() {
@@ -185,24 +200,25 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
         // The free surface of a hydrostatic block: its corner farthest against gravity.
         let ghat = if gmag > 0.0 { g / gmag } else { g };
         let surface: Vec<f64> = (0..D).map(|a| if ghat[a] < 0.0 { b.max[a] } else { b.min[a] }).collect();
+        let along = b.cylinder_axis();
+        let (centre_of, half) = (|a: usize| 0.5 * (b.min[a] + b.max[a]), |a: usize| 0.5 * (b.max[a] - b.min[a]));
         let inside = |x: &Vector<D>| match b.shape {
             Shape::Box => true,
-            Shape::Ellipsoid | Shape::CylinderX | Shape::CylinderY | Shape::CylinderZ => {
-                let along = b.shape.cylinder_axis();
-                let q: f64 = (0..D)
-                    .filter(|&a| Some(a) != along)
-                    .map(|a| {
-                        let (c, half) = (0.5 * (b.min[a] + b.max[a]), 0.5 * (b.max[a] - b.min[a]));
-                        ((x[a] - c) / half).powi(2)
-                    })
-                    .sum();
+            Shape::Slot => {
+                // Long axis l, short axis s: a rectangle of half-length half(l) − r with
+                // semicircular ends of radius r = half(s).
+                let (l, sh) = if half(0) >= half(1) { (0, 1) } else { (1, 0) };
+                let r = half(sh);
+                let along_l = ((x[l] - centre_of(l)).abs() - (half(l) - r)).max(0.0);
+                along_l * along_l + (x[sh] - centre_of(sh)).powi(2) <= r * r
+            }
+            _ => {
+                let q: f64 =
+                    (0..D).filter(|&a| Some(a) != along).map(|a| ((x[a] - centre_of(a)) / half(a)).powi(2)).sum();
                 q <= 1.0
             }
         };
-        lattice::<D>(&b.min, counts, [0; D], dx, |_, x| {
-            if !inside(&x) {
-                return;
-            }
+        let mut add = |x: Vector<D>| {
             let vel = vel0 + grad * (x - centre);
             let (v, rho) = match b.initial {
                 Initial::Uniform => (vel, eos.rho0),
@@ -224,19 +240,35 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
             };
             p.push(x, v, rho, rho * vol, Kind::Fluid);
             source.push(bi as u32);
-        });
+        };
+        match mesh {
+            Some(points) => points.into_iter().for_each(&mut add),
+            None => lattice::<D>(&b.min, counts, [0; D], dx, |_, x| {
+                if inside(&x) {
+                    add(x)
+                }
+            }),
+        }
     }
     let n_fluid = p.len();
-    if n_fluid == 0 && s.nozzles.is_empty() {
+    if n_fluid == 0 && s.nozzles.is_empty() && !more_fluid {
         return Err(Error::input("block", "the scene has no fluid particles"));
     }
     let layers = s.wall_layers() as isize;
     for (wi, w) in s.wall_boxes.iter().enumerate() {
-        let sides = wall_sides(s, w, D);
         let mut vel = Vector::<D>::zeros();
         for (a, v) in w.velocity.iter().enumerate() {
             vel[a] = *v;
         }
+        if let Some(path) = &w.mesh {
+            let fill = MeshFill::Wall { layers: s.wall_layers(), solid: w.solid.unwrap_or(MeshSide::Inside) };
+            for x in mesh_points::<D>(s, &format!("wall.{wi}.mesh"), path, fill)? {
+                p.push(x, vel, eos.rho0, eos.rho0 * vol, Kind::Wall);
+                source.push((s.blocks.len() + wi) as u32);
+            }
+            continue;
+        }
+        let sides = wall_sides(s, w, D);
         let mut inner = [0isize; D];
         let mut pad = [0isize; D];
         for a in 0..D {
@@ -258,6 +290,55 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait) -> Result<Particles<D>> {
     }
     check_overlap(s, &p, &source)?;
     Ok(p)
+}
+
+/// What a mesh's lattice points are for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshFill {
+    /// The points inside the closed surface.
+    Fluid,
+    /// The points within `layers` spacings of the surface on its `solid` side.
+    Wall { layers: usize, solid: MeshSide },
+}
+
+/// Reads a closed surface mesh at `path` and returns the lattice points domain.min + (i + ½) dx
+/// that `fill` asks for, flat (`dim` numbers a point), or a one-line message of what is wrong.
+pub type MeshReader =
+    fn(path: &str, dim: usize, dx: f64, origin: &[f64], fill: MeshFill) -> std::result::Result<Vec<f64>, String>;
+
+static MESH_READER: std::sync::OnceLock<MeshReader> = std::sync::OnceLock::new();
+
+/// Install the mesh reader (the Python module installs `sphjet.geometry`, which reads meshes
+/// with meshio); without one a scene with meshes is refused.
+pub fn set_mesh_reader(reader: MeshReader) {
+    let _ = MESH_READER.set(reader);
+}
+
+/// The lattice points of a mesh block or wall, through the installed reader.
+fn mesh_points<const D: usize>(s: &Scene, field: &str, path: &str, fill: MeshFill) -> Result<Vec<Vector<D>>> {
+    let Some(read) = MESH_READER.get() else {
+        return Err(Error::input(
+            field,
+            "meshes are read by the Python package (sphjet.geometry, with meshio): run this scene through the `sphjet` console script or Python",
+        ));
+    };
+    if !std::path::Path::new(path).is_file() {
+        return Err(Error::input(
+            field,
+            format!("no such file: {path}; expected a closed surface mesh (STL, OBJ, VTK, ... as meshio reads)"),
+        ));
+    }
+    let flat = read(path, D, s.dx, &s.domain.min, fill).map_err(|e| Error::input(field, e))?;
+    if flat.len() % D != 0 || flat.iter().any(|v| !v.is_finite()) {
+        return Err(Error::input(field, "the mesh reader returned malformed points"));
+    }
+    if flat.is_empty() {
+        return Err(Error::input(
+            field,
+            format!("the mesh holds no lattice point at dx = {}; expected a mesh larger than dx", s.dx),
+        ));
+    }
+    Ok(flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect())
 }
 
 /// `block.N` or `wall.N` for a source index of [`build`] (blocks first, then wall boxes).
@@ -347,4 +428,133 @@ fn check_overlap<const D: usize>(s: &Scene, p: &Particles<D>, source: &[u32]) ->
         }
     }
     Ok(())
+}
+
+/// Particles given as arrays (Python's `Simulation.from_particles`), added to a scene's own
+/// blocks and walls before the first step. Fluid rows take a velocity (default 0), a density
+/// or a pressure (not both; default ρ0) and a mass (default ρ dx^D); wall rows a prescribed
+/// velocity (default 0). The wall model (Adami boundary particles) needs no normals.
+#[derive(Clone, Debug, Default)]
+pub struct Added<const D: usize> {
+    pub fluid_positions: Vec<Vector<D>>,
+    pub fluid_velocities: Option<Vec<Vector<D>>>,
+    pub fluid_density: Option<Vec<f64>>,
+    pub fluid_pressure: Option<Vec<f64>>,
+    pub fluid_mass: Option<Vec<f64>>,
+    pub wall_positions: Vec<Vector<D>>,
+    pub wall_velocities: Option<Vec<Vector<D>>>,
+}
+
+impl<const D: usize> Added<D> {
+    pub fn is_empty(&self) -> bool {
+        self.fluid_positions.is_empty() && self.wall_positions.is_empty()
+    }
+
+    /// Check every array (lengths, finite values, positions inside the domain, positive
+    /// masses, densities within the guard band) and append the rows to `p`.
+    pub fn append_to(&self, s: &Scene, eos: &Tait, p: &mut Particles<D>) -> Result<()> {
+        let n = self.fluid_positions.len();
+        let rows = |field: &str, len: usize, n: usize| -> Result<()> {
+            if len != n {
+                return Err(Error::input(
+                    field,
+                    format!("expected {n} rows (one per row of its positions), got {len}"),
+                ));
+            }
+            Ok(())
+        };
+        let finite = |field: &str, v: &[f64], i: usize| -> Result<()> {
+            match v.iter().find(|c| !c.is_finite()) {
+                Some(c) => Err(Error::input(field, format!("expected finite values, got {c} in row {i}"))),
+                None => Ok(()),
+            }
+        };
+        let inside = |field: &str, x: &Vector<D>, i: usize| -> Result<()> {
+            for a in 0..D {
+                if !(s.domain.min[a]..=s.domain.max[a]).contains(&x[a]) {
+                    return Err(Error::input(
+                        field,
+                        format!(
+                            "row {i} is outside the domain on axis {a}: {:e} not in [{}, {}]",
+                            x[a], s.domain.min[a], s.domain.max[a]
+                        ),
+                    ));
+                }
+            }
+            Ok(())
+        };
+        if self.fluid_density.is_some() && self.fluid_pressure.is_some() {
+            return Err(Error::input("fluid.pressure", "give the fluid's density or its pressure, not both"));
+        }
+        for (i, x) in self.fluid_positions.iter().enumerate() {
+            finite("fluid.positions", x.as_slice(), i)?;
+            inside("fluid.positions", x, i)?;
+        }
+        if let Some(v) = &self.fluid_velocities {
+            rows("fluid.velocities", v.len(), n)?;
+            for (i, vi) in v.iter().enumerate() {
+                finite("fluid.velocities", vi.as_slice(), i)?;
+            }
+        }
+        let band = s.guards.density_band;
+        let density: Vec<f64> = match (&self.fluid_density, &self.fluid_pressure) {
+            (Some(rho), _) => {
+                rows("fluid.density", rho.len(), n)?;
+                rho.clone()
+            }
+            (None, Some(pr)) => {
+                rows("fluid.pressure", pr.len(), n)?;
+                if let Some(i) = pr.iter().position(|q| !q.is_finite() || *q <= -eos.p0) {
+                    return Err(Error::input(
+                        "fluid.pressure",
+                        format!("expected a finite pressure above -P0 = {:e} Pa, got {} in row {i}", -eos.p0, pr[i]),
+                    ));
+                }
+                pr.iter().map(|&q| eos.density(q)).collect()
+            }
+            (None, None) => vec![eos.rho0; n],
+        };
+        let field = if self.fluid_density.is_some() { "fluid.density" } else { "fluid.pressure" };
+        if let Some(i) = density.iter().position(|r| !(r.is_finite() && *r > 0.0 && (r / eos.rho0 - 1.0).abs() <= band))
+        {
+            return Err(Error::input(
+                field,
+                format!(
+                    "expected a density within guards.density_band = {band} of rho0 = {} kg/m³, got {} in row {i}",
+                    eos.rho0, density[i]
+                ),
+            ));
+        }
+        let vol = s.dx.powi(D as i32);
+        if let Some(m) = &self.fluid_mass {
+            rows("fluid.mass", m.len(), n)?;
+            if let Some(i) = m.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(Error::input(
+                    "fluid.mass",
+                    format!("expected positive finite masses (kg), got {} in row {i}", m[i]),
+                ));
+            }
+        }
+        let nw = self.wall_positions.len();
+        for (i, x) in self.wall_positions.iter().enumerate() {
+            finite("walls.positions", x.as_slice(), i)?;
+            inside("walls.positions", x, i)?;
+        }
+        if let Some(v) = &self.wall_velocities {
+            rows("walls.velocities", v.len(), nw)?;
+            for (i, vi) in v.iter().enumerate() {
+                finite("walls.velocities", vi.as_slice(), i)?;
+            }
+        }
+        for i in 0..n {
+            let v = self.fluid_velocities.as_ref().map_or(Vector::zeros(), |v| v[i]);
+            let m = self.fluid_mass.as_ref().map_or(density[i] * vol, |m| m[i]);
+            p.push(self.fluid_positions[i], v, density[i], m, Kind::Fluid);
+        }
+        for i in 0..nw {
+            let v = self.wall_velocities.as_ref().map_or(Vector::zeros(), |v| v[i]);
+            p.push(self.wall_positions[i], v, eos.rho0, eos.rho0 * vol, Kind::Wall);
+        }
+        Ok(())
+    }
 }

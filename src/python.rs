@@ -162,26 +162,98 @@ impl PySimulation {
     /// A real array-like of shape N × dim (`vectors`) or N, converted to float64 and
     /// flattened; a one-line ValueError naming `field` for any other dtype or shape.
     fn real_array(&self, py: Python<'_>, field: &str, v: &Bound<'_, PyAny>, vectors: bool) -> PyResult<Vec<f64>> {
-        let n = self.n_particles();
-        let dim = self.dim();
-        let want = if vectors { format!("({n}, {dim})") } else { format!("({n},)") };
-        let expected = || format!("{field}: expected a real array of shape {want}");
-        let np = py.import("numpy")?;
-        let given = np.call_method1("asarray", (v,)).map_err(|_| PyValueError::new_err(expected()))?;
-        let kind: String = given.getattr("dtype")?.getattr("kind")?.extract()?;
-        let shape: Vec<usize> = given.getattr("shape")?.extract()?;
-        if !"biuf".contains(kind.as_str()) || kind.len() != 1 {
-            let dtype = given.getattr("dtype")?.str()?.to_string();
-            return Err(PyValueError::new_err(format!("{}, got dtype {dtype}", expected())));
-        }
-        let ok = if vectors { shape == [n, dim] } else { shape == [n] };
-        if !ok {
-            return Err(PyValueError::new_err(format!("{}, got shape {shape:?}", expected())));
-        }
-        let arr: PyReadonlyArray1<'_, f64> =
-            np.call_method1("ascontiguousarray", (given, "float64"))?.call_method0("ravel")?.extract()?;
-        Ok(arr.as_slice().map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?.to_vec())
+        Ok(real_rows(py, field, v, Some(self.n_particles()), vectors.then_some(self.dim()))?.0)
     }
+}
+
+/// `value` as a real float64 array of shape (rows, cols) (cols None: 1-D; rows None: any),
+/// flattened; a one-line ValueError naming `field` otherwise.
+fn real_rows(
+    py: Python<'_>,
+    field: &str,
+    value: &Bound<'_, PyAny>,
+    rows: Option<usize>,
+    cols: Option<usize>,
+) -> PyResult<(Vec<f64>, usize)> {
+    let want = match (rows, cols) {
+        (Some(n), Some(d)) => format!("({n}, {d})"),
+        (None, Some(d)) => format!("(N, {d})"),
+        (Some(n), None) => format!("({n},)"),
+        (None, None) => "(N,)".to_string(),
+    };
+    let expected = || format!("{field}: expected a real array of shape {want}");
+    let np = py.import("numpy")?;
+    let given = np.call_method1("asarray", (value,)).map_err(|_| PyValueError::new_err(expected()))?;
+    let kind: String = given.getattr("dtype")?.getattr("kind")?.extract()?;
+    let shape: Vec<usize> = given.getattr("shape")?.extract()?;
+    if kind.len() != 1 || !"biuf".contains(kind.as_str()) {
+        let dtype = given.getattr("dtype")?.str()?.to_string();
+        return Err(PyValueError::new_err(format!("{}, got dtype {dtype}", expected())));
+    }
+    let ok = match cols {
+        Some(d) => shape.len() == 2 && shape[1] == d,
+        None => shape.len() == 1,
+    } && rows.is_none_or(|n| shape.first() == Some(&n));
+    if !ok {
+        return Err(PyValueError::new_err(format!("{}, got shape {shape:?}", expected())));
+    }
+    let arr: PyReadonlyArray1<'_, f64> =
+        np.call_method1("ascontiguousarray", (given, "float64"))?.call_method0("ravel")?.extract()?;
+    let flat = arr.as_slice().map_err(|e| PyValueError::new_err(format!("{field}: {e}")))?.to_vec();
+    Ok((flat, shape[0]))
+}
+
+/// The `fluid=` and `walls=` dicts of `Simulation(..., fluid=, walls=)` as [`crate::builder::Added`].
+fn added_from<const D: usize>(
+    py: Python<'_>,
+    fluid: Option<&Bound<'_, PyDict>>,
+    walls: Option<&Bound<'_, PyDict>>,
+) -> PyResult<crate::builder::Added<D>> {
+    let mut added = crate::builder::Added::<D>::default();
+    for (table, dict, keys) in [
+        ("fluid", fluid, &["positions", "velocities", "density", "pressure", "mass"][..]),
+        ("walls", walls, &["positions", "velocities"][..]),
+    ] {
+        let Some(dict) = dict else { continue };
+        for key in dict.keys() {
+            let k: String = key.str()?.to_string();
+            if !keys.contains(&k.as_str()) {
+                return Err(PyValueError::new_err(format!(
+                    "{table}.{k}: unknown key; expected one of {}",
+                    keys.join(", ")
+                )));
+            }
+        }
+        let Some(x) = dict.get_item("positions")? else {
+            return Err(PyValueError::new_err(format!("{table}.positions: expected an array of shape (N, {D})")));
+        };
+        let (flat, n) = real_rows(py, &format!("{table}.positions"), &x, None, Some(D))?;
+        let vectors = |key: &str| -> PyResult<Option<Vec<crate::math::Vector<D>>>> {
+            match dict.get_item(key)? {
+                Some(v) => {
+                    Ok(Some(to_vectors::<D>(&real_rows(py, &format!("{table}.{key}"), &v, Some(n), Some(D))?.0)))
+                }
+                None => Ok(None),
+            }
+        };
+        let scalars = |key: &str| -> PyResult<Option<Vec<f64>>> {
+            match dict.get_item(key)? {
+                Some(v) => Ok(Some(real_rows(py, &format!("{table}.{key}"), &v, Some(n), None)?.0)),
+                None => Ok(None),
+            }
+        };
+        if table == "fluid" {
+            added.fluid_positions = to_vectors::<D>(&flat);
+            added.fluid_velocities = vectors("velocities")?;
+            added.fluid_density = scalars("density")?;
+            added.fluid_pressure = scalars("pressure")?;
+            added.fluid_mass = scalars("mass")?;
+        } else {
+            added.wall_positions = to_vectors::<D>(&flat);
+            added.wall_velocities = vectors("velocities")?;
+        }
+    }
+    Ok(added)
 }
 
 /// A flat row-major array of `D`-component rows as vectors (the caller checked the shape).
@@ -195,37 +267,46 @@ impl PySimulation {
     /// TOML path, or `toml` holds the scene text; `overrides` maps keys (as for
     /// `sphjet run --set`) to values.
     #[new]
-    #[pyo3(signature = (scene=None, overrides=None, *, toml=None, checkpoint=None))]
+    #[pyo3(signature = (scene=None, overrides=None, *, toml=None, checkpoint=None, fluid=None, walls=None))]
     fn new(
         py: Python<'_>,
         scene: Option<String>,
         overrides: Option<&Bound<'_, PyDict>>,
         toml: Option<String>,
         checkpoint: Option<std::path::PathBuf>,
+        fluid: Option<&Bound<'_, PyDict>>,
+        walls: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let ov = overrides_from(overrides)?;
         if let Some(path) = checkpoint {
-            if scene.is_some() || toml.is_some() || !ov.is_empty() {
+            if scene.is_some() || toml.is_some() || !ov.is_empty() || fluid.is_some() || walls.is_some() {
                 return Err(PyValueError::new_err(
-                    "checkpoint: a checkpoint holds its own scene; give no scene, toml or overrides with it",
+                    "checkpoint: a checkpoint holds its own scene and particles; give no scene, toml, overrides, fluid or walls with it",
                 ));
             }
             let inner = py.detach(move || crate::checkpoint::load(&path).map(|(sim, _)| sim)).map_err(to_py)?;
             return Ok(Self { inner });
         }
-        let inner = py
-            .detach(move || {
-                let scene = match (scene, toml) {
-                    (Some(name), None) => crate::run::load_scene(&name, &ov)?,
-                    (None, Some(text)) => Scene::parse("scene text", &text, &ov)?,
-                    (None, None) => return Err(Error::input("scene", "expected a scene name or path, or toml= text")),
-                    (Some(_), Some(_)) => {
-                        return Err(Error::input("scene", "give a scene name or toml= text, not both"))
-                    }
-                };
-                AnySimulation::new(scene)
+        let scene = py
+            .detach(move || match (scene, toml) {
+                (Some(name), None) => crate::run::load_scene(&name, &ov),
+                (None, Some(text)) => Scene::parse("scene text", &text, &ov),
+                (None, None) => Err(Error::input("scene", "expected a scene name or path, or toml= text")),
+                (Some(_), Some(_)) => Err(Error::input("scene", "give a scene name or toml= text, not both")),
             })
             .map_err(to_py)?;
+        let inner = match scene.dim {
+            2 => {
+                let added = added_from::<2>(py, fluid, walls)?;
+                py.detach(move || crate::Simulation::<2>::with_particles(scene, &added)).map(AnySimulation::D2)
+            }
+            3 => {
+                let added = added_from::<3>(py, fluid, walls)?;
+                py.detach(move || crate::Simulation::<3>::with_particles(scene, &added)).map(AnySimulation::D3)
+            }
+            d => Err(Error::input("dim", format!("expected 2 or 3, got {d}"))),
+        }
+        .map_err(to_py)?;
         Ok(Self { inner })
     }
 
@@ -606,8 +687,39 @@ fn last_output_dir() -> Option<std::path::PathBuf> {
     crate::cli::last_output_dir()
 }
 
+/// The mesh reader behind `[[block]] mesh` and `[[wall]] mesh`: `sphjet.geometry`'s `fill`
+/// and `wall_layers`, called with the GIL taken back.
+fn read_mesh(
+    path: &str,
+    dim: usize,
+    dx: f64,
+    origin: &[f64],
+    fill: crate::builder::MeshFill,
+) -> Result<Vec<f64>, String> {
+    Python::attach(|py| -> PyResult<Vec<f64>> {
+        let geometry = py.import("sphjet.geometry")?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("dim", dim)?;
+        let points = match fill {
+            crate::builder::MeshFill::Fluid => {
+                geometry.getattr("fill")?.call((path, dx, origin.to_vec()), Some(&kwargs))?
+            }
+            crate::builder::MeshFill::Wall { layers, solid } => {
+                kwargs.set_item("side", if solid == crate::scene::MeshSide::Inside { "inside" } else { "outside" })?;
+                geometry.getattr("wall_layers")?.call((path, dx, origin.to_vec(), layers), Some(&kwargs))?
+            }
+        };
+        let np = py.import("numpy")?;
+        let flat: PyReadonlyArray1<'_, f64> =
+            np.call_method1("ascontiguousarray", (points, "float64"))?.call_method0("ravel")?.extract()?;
+        Ok(flat.as_slice()?.to_vec())
+    })
+    .map_err(|e| Python::attach(|py| e.value(py).to_string()))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    crate::builder::set_mesh_reader(read_mesh);
     m.add_class::<PySimulation>()?;
     m.add_class::<StepState>()?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;

@@ -560,16 +560,26 @@ pub enum Shape {
     CylinderX,
     CylinderY,
     CylinderZ,
+    /// The sphere inscribed in a cubic box (3-D).
+    Sphere,
+    /// The circle inscribed in a square box (2-D).
+    Circle,
+    /// The circular cylinder inscribed in the box along its one longer (or shorter) axis (3-D).
+    Cylinder,
+    /// The slot (stadium) inscribed in the box (2-D): a rectangle along the longer axis with
+    /// semicircular ends.
+    Slot,
 }
 
 impl Shape {
-    /// The axis a cylinder runs along (none for the other shapes).
+    /// The axis a cylinder runs along (none for the other shapes; `Cylinder` takes it from
+    /// its box, see [`FluidBlock::cylinder_axis`]).
     pub fn cylinder_axis(self) -> Option<usize> {
         match self {
             Shape::CylinderX => Some(0),
             Shape::CylinderY => Some(1),
             Shape::CylinderZ => Some(2),
-            Shape::Box | Shape::Ellipsoid => None,
+            _ => None,
         }
     }
 }
@@ -579,8 +589,16 @@ impl Shape {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FluidBlock {
+    /// The box [min, max] (absent for a mesh block, whose extent is the mesh's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub min: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub max: Vec<f64>,
+    /// A closed surface mesh (any format meshio reads; a path relative to the scene file):
+    /// the fluid fills its inside on the lattice domain.min + (i + ½) dx. Needs the Python
+    /// package (`sphjet.geometry`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
     #[serde(default = "d_shape", skip_serializing_if = "is_box")]
     pub shape: Shape,
     #[serde(default)]
@@ -605,6 +623,22 @@ pub struct FluidBlock {
 }
 
 impl FluidBlock {
+    /// The axis of a cylinder block: that of `cylinder-x|y|z`, or for `cylinder` the one
+    /// axis whose extent differs from the other two (None when there is not exactly one).
+    pub fn cylinder_axis(&self) -> Option<usize> {
+        if self.shape != Shape::Cylinder {
+            return self.shape.cylinder_axis();
+        }
+        let w: Vec<f64> = (0..self.min.len().min(self.max.len())).map(|a| self.max[a] - self.min[a]).collect();
+        let same = |a: usize, b: usize| (w[a] - w[b]).abs() <= 1e-9 * w[a].abs().max(w[b].abs());
+        match w.len() {
+            3 if same(1, 2) && !same(0, 1) => Some(0),
+            3 if same(0, 2) && !same(0, 1) => Some(1),
+            3 if same(0, 1) && !same(0, 2) => Some(2),
+            _ => None,
+        }
+    }
+
     /// The velocity field's gradient: `velocity_gradient` plus the rotation's antisymmetric part.
     pub fn field_gradient<const D: usize>(&self) -> nalgebra::SMatrix<f64, D, D> {
         let mut g = nalgebra::SMatrix::<f64, D, D>::zeros();
@@ -652,8 +686,19 @@ fn d_initial() -> Initial {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WallBox {
+    /// The fluid-side box [min, max] (absent for a mesh wall).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub min: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub max: Vec<f64>,
+    /// A closed surface mesh (as for blocks): wall particles fill `walls.layers` spacings of
+    /// lattice on its `solid` side of the surface.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<String>,
+    /// Which side of a wall mesh's surface is solid: "inside" (an obstacle, the default) or
+    /// "outside" (the mesh bounds the fluid's region, a container).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solid: Option<MeshSide>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sides: Vec<String>,
     /// Constant wall velocity (m/s), e.g. the moving lid of a Couette flow.
@@ -662,6 +707,14 @@ pub struct WallBox {
     /// Reserved for future shapes; must be false.
     #[serde(default, skip_serializing_if = "is_false")]
     pub inverted: bool,
+}
+
+/// Which side of a wall mesh's surface holds the wall particles.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshSide {
+    Inside,
+    Outside,
 }
 
 /// Built-in scenes: (name, TOML text), the files under cases/ embedded in the binary.
@@ -855,6 +908,17 @@ pub fn apply_override(tree: &mut toml::Value, key: &str, raw: &str) -> Result<()
 impl Scene {
     /// Parse and validate scene text, applying `overrides` (`(key, value)`) first.
     pub fn parse(origin: &str, text: &str, overrides: &[(String, String)]) -> Result<Scene> {
+        Self::parse_in(origin, text, overrides, std::path::Path::new(""))
+    }
+
+    /// [`Scene::parse`] of a file in `folder`: relative mesh paths are taken from there and
+    /// stored absolute, so that scene.toml in a run folder and a checkpoint find them too.
+    pub fn parse_in(
+        origin: &str,
+        text: &str,
+        overrides: &[(String, String)],
+        folder: &std::path::Path,
+    ) -> Result<Scene> {
         let tree: toml::Table = toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| text.bytes().take(s.start).filter(|&b| b == b'\n').count() + 1).unwrap_or(0);
             Error::input(format!("{origin} line {line}"), one_line(e.message()))
@@ -883,6 +947,15 @@ impl Scene {
             }
             Error::input(printable(&field), msg)
         })?;
+        let mut scene = scene;
+        let base = std::env::current_dir().unwrap_or_default().join(folder);
+        let meshes =
+            scene.blocks.iter_mut().map(|b| &mut b.mesh).chain(scene.wall_boxes.iter_mut().map(|w| &mut w.mesh));
+        for m in meshes.flatten() {
+            if std::path::Path::new(m.as_str()).is_relative() {
+                *m = base.join(m.as_str()).to_string_lossy().into_owned();
+            }
+        }
         scene.validate()?;
         Ok(scene)
     }
@@ -890,7 +963,13 @@ impl Scene {
     /// Load a built-in scene or a file, with overrides.
     pub fn load(name_or_path: &str, overrides: &[(String, String)]) -> Result<Scene> {
         let (origin, text) = scene_source(name_or_path)?;
-        Self::parse(&origin, &text, overrides)
+        // Mesh paths are relative to the scene file (to the working folder for a built-in
+        // scene).
+        let folder = match BUILTIN.iter().any(|(n, _)| *n == name_or_path) {
+            true => std::path::PathBuf::new(),
+            false => std::path::Path::new(name_or_path).parent().map(|p| p.to_path_buf()).unwrap_or_default(),
+        };
+        Self::parse_in(&origin, &text, overrides, &folder)
     }
 
     /// The full scene as TOML, defaults included.
@@ -1131,9 +1210,6 @@ impl Scene {
                 return Err(Error::input("walls.layers", format!("expected 1 to 10 layers, got {l}")));
             }
         }
-        if self.blocks.is_empty() && self.nozzles.is_empty() {
-            return Err(Error::input("block", "the scene has no fluid: add at least one [[block]] or [[nozzle]]"));
-        }
         for (i, n) in self.nozzles.iter().enumerate() {
             let f = |k: &str| format!("nozzle.{i}.{k}");
             vector(&f("centre"), &n.centre, d, false)?;
@@ -1198,41 +1274,15 @@ impl Scene {
         }
         for (i, b) in self.blocks.iter().enumerate() {
             let f = |k: &str| format!("block.{i}.{k}");
-            if b.shape.cylinder_axis().is_some() && self.dim != 3 {
-                return Err(Error::input(
-                    f("shape"),
-                    "a cylinder needs dim = 3; in 2-D use \"box\" (a strip) or \"ellipsoid\"",
-                ));
+            if b.mesh.is_some() {
+                self.validate_mesh_block(i, b)?;
+                self.validate_block_velocity(i, b)?;
+                continue;
             }
+            self.validate_shape(i, b)?;
             vector(&f("min"), &b.min, d, false)?;
             vector(&f("max"), &b.max, d, false)?;
-            vector(&f("velocity"), &b.velocity, d, true)?;
-            vector(&f("velocity_centre"), &b.velocity_centre, d, true)?;
-            if !b.velocity_gradient.is_empty() {
-                if b.velocity_gradient.len() != d || b.velocity_gradient.iter().any(|r| r.len() != d) {
-                    return Err(Error::input(
-                        f("velocity_gradient"),
-                        format!("expected {d} rows of {d} numbers (∂v_a/∂x_b in 1/s, dim = {d})"),
-                    ));
-                }
-                for row in &b.velocity_gradient {
-                    vector(&f("velocity_gradient"), row, d, false)?;
-                }
-            }
-            let spin = if d == 2 { 1 } else { 3 };
-            if !b.angular_velocity.is_empty() {
-                if b.angular_velocity.len() != spin {
-                    return Err(Error::input(
-                        f("angular_velocity"),
-                        format!(
-                            "expected {spin} component{} in {d}-D (rad/s), got {}",
-                            if spin == 1 { "" } else { "s" },
-                            b.angular_velocity.len()
-                        ),
-                    ));
-                }
-                vector(&f("angular_velocity"), &b.angular_velocity, spin, false)?;
-            }
+            self.validate_block_velocity(i, b)?;
             for a in 0..d {
                 if b.max[a] - b.min[a] < self.dx * (1.0 - 1e-9) {
                     return Err(Error::input(
@@ -1265,6 +1315,26 @@ impl Scene {
         }
         for (i, w) in self.wall_boxes.iter().enumerate() {
             let f = |k: &str| format!("wall.{i}.{k}");
+            if let Some(m) = &w.mesh {
+                if m.is_empty() {
+                    return Err(Error::input(f("mesh"), "expected the path of a closed surface mesh"));
+                }
+                for (key, given) in
+                    [("min", !w.min.is_empty()), ("max", !w.max.is_empty()), ("sides", !w.sides.is_empty())]
+                {
+                    if given {
+                        return Err(Error::input(
+                            f(key),
+                            "a mesh wall is the mesh's surface; expected no min, max or sides with mesh",
+                        ));
+                    }
+                }
+                vector(&f("velocity"), &w.velocity, d, true)?;
+                continue;
+            }
+            if w.solid.is_some() {
+                return Err(Error::input(f("solid"), "only for a mesh wall (mesh = \"part.stl\")"));
+            }
             vector(&f("min"), &w.min, d, false)?;
             vector(&f("max"), &w.max, d, false)?;
             vector(&f("velocity"), &w.velocity, d, true)?;
@@ -1295,6 +1365,98 @@ impl Scene {
             if w.inverted {
                 return Err(Error::input(f("inverted"), "not supported yet; expected false"));
             }
+        }
+        Ok(())
+    }
+
+    /// A block's shape against its dimension and box.
+    fn validate_shape(&self, i: usize, b: &FluidBlock) -> Result<()> {
+        let f = |k: &str| format!("block.{i}.{k}");
+        let three =
+            matches!(b.shape, Shape::CylinderX | Shape::CylinderY | Shape::CylinderZ | Shape::Cylinder | Shape::Sphere);
+        let two = matches!(b.shape, Shape::Circle | Shape::Slot);
+        if three && self.dim != 3 {
+            return Err(Error::input(
+                f("shape"),
+                "this shape needs dim = 3; in 2-D use \"box\" (a strip), \"circle\", \"slot\" or \"ellipsoid\"",
+            ));
+        }
+        if two && self.dim != 2 {
+            return Err(Error::input(
+                f("shape"),
+                "this shape needs dim = 2; in 3-D use \"sphere\", \"cylinder\" or \"ellipsoid\"",
+            ));
+        }
+        if b.min.len() != self.dim || b.max.len() != self.dim {
+            return Ok(()); // reported with min and max
+        }
+        let w: Vec<f64> = (0..self.dim).map(|a| b.max[a] - b.min[a]).collect();
+        let equal = w.iter().all(|x| (x - w[0]).abs() <= 1e-9 * w[0].abs());
+        if matches!(b.shape, Shape::Sphere | Shape::Circle) && !equal {
+            return Err(Error::input(f("max"), format!("a sphere or circle needs a box of equal sides, got {w:?}; use shape = \"ellipsoid\" for an ellipsoid")));
+        }
+        if b.shape == Shape::Cylinder && b.cylinder_axis().is_none() {
+            return Err(Error::input(f("shape"), format!("\"cylinder\" needs a box with two equal sides (the cross-section) and a third that differs (the axis), got {w:?}; or name the axis: \"cylinder-x\", \"cylinder-y\", \"cylinder-z\"")));
+        }
+        Ok(())
+    }
+
+    /// A block's velocity, velocity_centre, velocity_gradient and angular_velocity.
+    fn validate_block_velocity(&self, i: usize, b: &FluidBlock) -> Result<()> {
+        let f = |k: &str| format!("block.{i}.{k}");
+        let d = self.dim;
+        vector(&f("velocity"), &b.velocity, d, true)?;
+        vector(&f("velocity_centre"), &b.velocity_centre, d, true)?;
+        if !b.velocity_gradient.is_empty() {
+            if b.velocity_gradient.len() != d || b.velocity_gradient.iter().any(|r| r.len() != d) {
+                return Err(Error::input(
+                    f("velocity_gradient"),
+                    format!("expected {d} rows of {d} numbers (∂v_a/∂x_b in 1/s, dim = {d})"),
+                ));
+            }
+            for row in &b.velocity_gradient {
+                vector(&f("velocity_gradient"), row, d, false)?;
+            }
+        }
+        let spin = if d == 2 { 1 } else { 3 };
+        if !b.angular_velocity.is_empty() {
+            if b.angular_velocity.len() != spin {
+                return Err(Error::input(
+                    f("angular_velocity"),
+                    format!(
+                        "expected {spin} component{} in {d}-D (rad/s), got {}",
+                        if spin == 1 { "" } else { "s" },
+                        b.angular_velocity.len()
+                    ),
+                ));
+            }
+            vector(&f("angular_velocity"), &b.angular_velocity, spin, false)?;
+        }
+        Ok(())
+    }
+
+    /// A mesh block: a readable path, no box or shape, the velocity fields as for boxes.
+    fn validate_mesh_block(&self, i: usize, b: &FluidBlock) -> Result<()> {
+        let f = |k: &str| format!("block.{i}.{k}");
+        for (key, given) in [("min", !b.min.is_empty()), ("max", !b.max.is_empty()), ("shape", b.shape != Shape::Box)] {
+            if given {
+                return Err(Error::input(
+                    f(key),
+                    "a mesh block fills the mesh's inside; expected no min, max or shape with mesh",
+                ));
+            }
+        }
+        if b.initial == Initial::TaylorGreen {
+            return Err(Error::input(f("initial"), "a mesh block takes \"uniform\" or \"hydrostatic\""));
+        }
+        if b.initial == Initial::Hydrostatic && self.up_axis().is_none_or(|_| self.gravity.iter().all(|g| *g == 0.0)) {
+            return Err(Error::input(f("initial"), "\"hydrostatic\" needs a non-zero gravity along one axis"));
+        }
+        if (!b.velocity_gradient.is_empty() || !b.angular_velocity.is_empty()) && b.velocity_centre.is_empty() {
+            return Err(Error::input(
+                f("velocity_centre"),
+                "a mesh block's velocity_gradient or angular_velocity needs velocity_centre (the point it acts about)",
+            ));
         }
         Ok(())
     }

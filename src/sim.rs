@@ -105,6 +105,12 @@ fn evaluate_with<K: Kernel, T: TermSet, const D: usize>(model: &Model, grid: &Gr
 impl<const D: usize> Simulation<D> {
     /// Build the particles of a validated scene and evaluate the initial rates.
     pub fn new(scene: Scene) -> Result<Self> {
+        Self::with_particles(scene, &builder::Added::default())
+    }
+
+    /// [`Simulation::new`] with particles from arrays added to the scene's own (see
+    /// [`builder::Added`]); two particles at one position are refused.
+    pub fn with_particles(scene: Scene, added: &builder::Added<D>) -> Result<Self> {
         if scene.dim != D {
             return Err(Error::input("dim", format!("expected {D}, got {}", scene.dim)));
         }
@@ -125,9 +131,21 @@ impl<const D: usize> Simulation<D> {
                 },
             ));
         }
-        let mut particles = builder::build::<D>(&scene, &model.eos)?;
+        let mut particles = builder::build::<D>(&scene, &model.eos, !added.fluid_positions.is_empty())?;
+        if !added.is_empty() {
+            added.append_to(&scene, &model.eos, &mut particles)?;
+        }
         let sources = Sources::build(&scene, &mut particles)?;
         let mut sim = Self::assemble(scene, model, particles, sources);
+        if !added.is_empty() {
+            let d = disorder::measure_unsorted(&sim.spec, &sim.particles.x, &sim.particles.kind, sim.scene.dx)?;
+            if d.min_pair_distance_over_dx == 0.0 {
+                return Err(Error::input(
+                    if added.fluid_positions.is_empty() { "walls.positions" } else { "fluid.positions" },
+                    "expected distinct positions; two fluid particles, or a fluid and a wall particle, are at the same position (the scene's blocks and walls included)",
+                ));
+            }
+        }
         sim.check_domain()?;
         sim.evaluate()?;
         sim.check_finite()?;

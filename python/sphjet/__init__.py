@@ -41,6 +41,25 @@ class Simulation(_core.Simulation):
         return cls(None, overrides, toml=text)
 
     @classmethod
+    def from_particles(
+        cls,
+        scene: str | PathLike,
+        fluid: dict | None = None,
+        walls: dict | None = None,
+        overrides: dict | None = None,
+    ) -> "Simulation":
+        """Build a scene (as ``from_scene``) with particles from numpy arrays added to its
+        own blocks and walls.
+
+        ``fluid``: ``positions`` (N × dim), and optionally ``velocities`` (N × dim, default
+        0), ``density`` or ``pressure`` (N; not both; default ρ0) and ``mass`` (N, default
+        ρ dx^dim). ``walls``: ``positions`` and optionally ``velocities`` (a prescribed wall
+        velocity). Every array is checked: shape, dtype, finite values, inside the domain, no
+        two particles at one position; an error names the key (``fluid.pressure``).
+        """
+        return cls(str(scene), overrides, fluid=fluid, walls=walls)
+
+    @classmethod
     def load(cls, path: str | PathLike) -> "Simulation":
         """Continue a run from a checkpoint written by ``save`` or by ``sphjet run`` (bit-identically)."""
         return cls(checkpoint=str(path))

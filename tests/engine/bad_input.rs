@@ -396,7 +396,8 @@ fn huge_wall_boxes_build_in_time_proportional_to_their_particles() {
     )
     .expect("valid");
     let eos = sphjet::model::Model::from_scene(&s).eos;
-    let p = within(20, "floor of a 1e5-spacing box", move || sphjet::builder::build::<2>(&s, &eos).map(|p| p.len()));
+    let p =
+        within(20, "floor of a 1e5-spacing box", move || sphjet::builder::build::<2>(&s, &eos, false).map(|p| p.len()));
     // 100 fluid particles and 3 layers under 1e5 + 6 columns.
     assert_eq!(p.expect("builds"), 100 + 3 * 100_006);
 }

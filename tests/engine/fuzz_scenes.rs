@@ -926,7 +926,7 @@ fn walls_by_full_scan<const D: usize>(s: &Scene) -> Vec<[f64; D]> {
 
 fn walls_built<const D: usize>(s: &Scene) -> Vec<[f64; D]> {
     let eos = sphjet::model::Model::from_scene(s).eos;
-    let p = builder::build::<D>(s, &eos).expect("builds");
+    let p = builder::build::<D>(s, &eos, false).expect("builds");
     (0..p.len())
         .filter(|&i| p.kind[i] == sphjet::particles::Kind::Wall)
         .map(|i| std::array::from_fn(|a| p.x[i][a]))

@@ -75,3 +75,96 @@ fn bad_fields_are_refused_naming_the_key() {
         assert!(e.contains(msg), "{e}");
     }
 }
+
+fn fluid_count<const D: usize>(s: Scene) -> usize {
+    let sim = Simulation::<D>::new(s).unwrap();
+    sim.particles.kind.iter().filter(|&&k| k == Kind::Fluid).count()
+}
+
+/// Named shapes fill their inscribed figure: counts against the figure's volume / dx^D.
+#[test]
+fn sphere_circle_cylinder_and_slot_fill_their_figure() {
+    let dx: f64 = 4e-5;
+    // Laplace-3d's cube has half-side 0.806 mm: a sphere of R = 20 dx.
+    let r3: f64 = 0.000806;
+    let sphere = fluid_count::<3>(scene("laplace-3d", &[("dx", "4e-5"), ("block.0.shape", "\"sphere\"")]).unwrap());
+    let want = 4.0 / 3.0 * std::f64::consts::PI * r3.powi(3) / dx.powi(3);
+    assert!((sphere as f64 / want - 1.0).abs() < 0.02, "sphere: {sphere} particles, volume/dx³ = {want:.0}");
+    // A cylinder along z: radius 0.806 mm, length 0.806 mm (the box halved along z).
+    let cyl = scene(
+        "laplace-3d",
+        &[("dx", "4e-5"), ("block.0.shape", "\"cylinder\""), ("block.0.max", "[0.000806, 0.000806, 0.0]")],
+    )
+    .unwrap();
+    assert_eq!(cyl.blocks[0].cylinder_axis(), Some(2));
+    let n = fluid_count::<3>(cyl);
+    let want = std::f64::consts::PI * r3 * r3 * r3 / dx.powi(3);
+    assert!((n as f64 / want - 1.0).abs() < 0.02, "cylinder: {n} particles, volume/dx³ = {want:.0}");
+    // 2-D: a circle of R = 0.886 mm and a slot 2R × R (two half-discs and a square).
+    let r2 = 0.00088623;
+    let circle = fluid_count::<2>(scene("laplace-2d", &[("dx", "4e-5"), ("block.0.shape", "\"circle\"")]).unwrap());
+    let want = std::f64::consts::PI * r2 * r2 / (dx * dx);
+    assert!((circle as f64 / want - 1.0).abs() < 0.02, "circle: {circle} particles, area/dx² = {want:.0}");
+    let slot =
+        scene("laplace-2d", &[("dx", "4e-5"), ("block.0.shape", "\"slot\""), ("block.0.min", "[-0.00088623, 0.0]")])
+            .unwrap();
+    let n = fluid_count::<2>(slot);
+    let r = 0.5 * r2;
+    let want = (std::f64::consts::PI * r * r + (2.0 * r2 - 2.0 * r) * 2.0 * r) / (dx * dx);
+    assert!((n as f64 / want - 1.0).abs() < 0.02, "slot: {n} particles, area/dx² = {want:.0}");
+}
+
+#[test]
+fn shapes_that_do_not_fit_their_box_or_dimension_are_refused() {
+    let cases: [(&str, &[(&str, &str)], &str); 5] = [
+        ("laplace-3d", &[("block.0.shape", "\"circle\"")], "block.0.shape"),
+        ("laplace-2d", &[("block.0.shape", "\"sphere\"")], "block.0.shape"),
+        ("laplace-2d", &[("block.0.shape", "\"circle\""), ("block.0.min", "[-0.00088623, 0.0]")], "block.0.max"),
+        ("laplace-3d", &[("block.0.shape", "\"cylinder\"")], "block.0.shape"),
+        ("laplace-3d", &[("block.0.shape", "\"sphere\""), ("block.0.max", "[0.000806, 0.000806, 0.0]")], "block.0.max"),
+    ];
+    for (name, set, field) in cases {
+        let e = scene(name, set).unwrap_err().to_string();
+        assert!(e.starts_with(field), "{set:?}: expected an error naming {field}, got: {e}");
+    }
+}
+
+/// Particles from arrays join the scene's own; bad arrays are refused by key.
+#[test]
+fn particles_from_arrays_join_the_scene() {
+    use sphjet::builder::Added;
+    use sphjet::math::Vector;
+    let s = scene("dam-break-2d", &[("dx", "0.02")]).unwrap();
+    let n_scene = Simulation::<2>::new(s.clone()).unwrap().n_particles();
+    let drop: Vec<Vector<2>> = (0..10).map(|i| Vector::<2>::new(0.3 + 0.02 * i as f64, 0.8)).collect();
+    let added = Added {
+        fluid_positions: drop.clone(),
+        fluid_velocities: Some(vec![Vector::<2>::new(0.0, -1.0); 10]),
+        fluid_pressure: Some(vec![500.0; 10]),
+        ..Default::default()
+    };
+    let sim = Simulation::<2>::with_particles(s.clone(), &added).unwrap();
+    assert_eq!(sim.n_particles(), n_scene + 10);
+    let p = &sim.particles;
+    let mine: Vec<usize> = (0..p.len()).filter(|&i| p.id[i] >= n_scene as u64).collect();
+    assert_eq!(mine.len(), 10);
+    for &i in &mine {
+        assert_eq!(p.v[i], Vector::<2>::new(0.0, -1.0));
+        assert!((sim.model.eos.pressure(p.rho[i]) - 500.0).abs() < 1e-9);
+        assert!((p.m[i] - p.rho[i] * 0.02 * 0.02).abs() < 1e-15);
+    }
+    let bad = |a: Added<2>| match Simulation::<2>::with_particles(s.clone(), &a) {
+        Ok(_) => panic!("accepted {a:?}"),
+        Err(e) => e.to_string(),
+    };
+    let e = bad(Added { fluid_positions: vec![Vector::<2>::new(9.0, 0.5)], ..Default::default() });
+    assert!(e.starts_with("fluid.positions") && e.contains("outside the domain"), "{e}");
+    let e = bad(Added { fluid_positions: vec![drop[0], drop[0]], ..Default::default() });
+    assert!(e.starts_with("fluid.positions") && e.contains("distinct"), "{e}");
+    let e = bad(Added { fluid_positions: drop.clone(), fluid_mass: Some(vec![0.0; 10]), ..Default::default() });
+    assert!(e.starts_with("fluid.mass"), "{e}");
+    let e = bad(Added { fluid_positions: drop.clone(), fluid_density: Some(vec![1.0; 10]), ..Default::default() });
+    assert!(e.starts_with("fluid.density") && e.contains("density_band"), "{e}");
+    let e = bad(Added { fluid_positions: drop, fluid_density: Some(vec![1000.0; 9]), ..Default::default() });
+    assert!(e.starts_with("fluid.density") && e.contains("10 rows"), "{e}");
+}
