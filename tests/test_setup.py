@@ -166,3 +166,21 @@ def test_simulation_gauges_are_the_files_columns(tmp_path):
     for c in table.columns:
         np.testing.assert_array_equal(got[c], table[c].to_numpy())
     assert sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02}).gauges() == {}
+
+
+def test_a_simulation_from_arrays_restarts_bit_identically(tmp_path):
+    x = drop_2d()
+    spin = 3.0 * np.c_[-(x[:, 1] - 0.5), x[:, 0] - 0.3]
+    args = dict(fluid={"positions": x, "velocities": spin}, overrides={"dx": DX, "gauge": GAUGES["gauge"]})
+    straight = sphjet.Simulation.from_particles("dam-break-2d", **args)
+    straight.run(max_steps=40)
+    straight.save(tmp_path / "c.sphjet")
+    straight.run(max_steps=40)
+    resumed = sphjet.Simulation.load(tmp_path / "c.sphjet")
+    resumed.run(max_steps=40)
+    assert resumed.n_steps == straight.n_steps == 80
+    np.testing.assert_array_equal(resumed.ids, straight.ids)
+    np.testing.assert_array_equal(resumed.positions, straight.positions)
+    np.testing.assert_array_equal(resumed.velocities, straight.velocities)
+    for c, v in straight.gauges().items():
+        np.testing.assert_array_equal(resumed.gauges()[c], v)
