@@ -102,8 +102,14 @@ def test_fluid_and_walls_from_meshes_in_a_scene_file(tmp_path):
     np.testing.assert_allclose(np.sort(walls.view("f8,f8,f8"), axis=0).view("f8"), np.sort(expected.view("f8,f8,f8"), axis=0).view("f8"), atol=1e-12)
     # scene.toml in a run folder names the mesh by its absolute path.
     assert f'mesh = "{tmp_path / "drop.stl"}"' in sim.scene_toml
-    sim.run(t_end=0.005)
+    # The drop falls 8 mm onto the mesh tank's floor (at t = 40 ms) and spreads on it: no
+    # particle reaches the first layer of wall particles, dx/2 behind the face at 20 mm (the
+    # impact may push the fluid a fraction of dx past the face).
+    sim.run(t_end=0.08)
     assert (sim.kind == 0).sum() == fluid.sum()
+    xf = sim.positions[sim.kind == 0]
+    assert np.abs(xf).max() < 0.02 + 0.5 * dx
+    assert xf[:, 2].min() < -0.016 and np.ptp(xf[:, 0]) > 0.024
 
 
 def test_a_bad_mesh_is_refused_naming_the_key(tmp_path):

@@ -18,6 +18,7 @@ from .. import Simulation, SimulationError
 from .cases import dam_break, dam_front
 from .exact import H_TANK, L_DAM
 from .measures import Clock, disorder, settings, threads, time_label
+from .stability import PAPER_MODEL
 
 CLAIM_DAM_RES = 40
 
@@ -27,7 +28,7 @@ def claim_k_dam(log=print):
     error (T ≤ 2.5), then on to t = 1 s for stability numbers."""
     out = []
     for K in (10.0, 100.0):
-        rec = dam_break(CLAIM_DAM_RES, {"p0_factor": K}, t_after=1.0, case=f"dam-break K={K:g}")
+        rec = dam_break(CLAIM_DAM_RES, {"p0_factor": K, **PAPER_MODEL}, t_after=1.0, case=f"dam-break K={K:g}")
         rec["p0_factor"] = K
         out.append(rec)
         log(f"  dam-break K={K:g}: {rec['status']}, {rec['wall_seconds']:.1f} s, mean dt {rec['mean_dt']:.3g} s, K&O error {rec['error']:.3g}")
@@ -137,7 +138,7 @@ def claim_stress(log=print):
     # "λ1 only" / "λ2 only": Monaghan's value for one coefficient, the paper's for the other,
     # to find which one does the damage.
     for preset in ("off", "control", "paper", "monaghan", "monaghan λ1 only", "monaghan λ2 only", "off inviscid", "monaghan inviscid"):
-        ov = {"dx": dx, "t_end": VISC_TIMES[-1], "viscosity": VISC_ETA, "terms.laminar_viscosity": True}
+        ov = {"dx": dx, "t_end": VISC_TIMES[-1], "viscosity": VISC_ETA, "terms.laminar_viscosity": True, **PAPER_MODEL}
         if preset == "control":
             ov.update({"terms.artificial_stress.preset": "off", "cfl": 0.2})
         elif preset.endswith("inviscid"):

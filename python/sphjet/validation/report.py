@@ -257,6 +257,7 @@ def _notes(name, recs, s):
     elif name == "dam-break":
         comp = fin["compared"]["K&O 1996"]
         lines.append(
+            "The scene as users run it: with δ-SPH (δ = 0.1) since session 11, for usable wall pressure (docs/setup.md). "
             f"At {fin['resolution']} particles across the column the front is {_pct(fin['error'], '.1f')} off K&O at worst "
             f"(T ≤ 2.5; bound {_pct(s['bound'], 'g')}: {'met' if met else 'NOT met'}); against Martin & Moyce "
             f"{_pct(fin['errors']['M&M 1952 a=1.125in'], '.1f')} (a = 1.125 in) and {_pct(fin['errors']['M&M 1952 a=2.25in'], '.1f')} "
@@ -601,7 +602,8 @@ def _stability_section(stability):
     t_disc = SCENE_T_END["spinning-disc"]
     L.append(
         f"- **dam break** (dam-break-2d, {STAB_DAM_RES} particles across the column, Δx = {L_DAM / STAB_DAM_RES * 1e3:.1f} mm, "
-        f"to t = {SCENE_T_END['dam-break']:g} s: the impact on the far wall, the plunging wave and sloshing after it);\n"
+        f"to t = {SCENE_T_END['dam-break']:g} s: the impact on the far wall, the plunging wave and sloshing after it; on the "
+        "paper's model, without the δ-SPH term the scene enables since session 11, which would mask the factors);\n"
         f"- **Taylor-Green** (taylor-green-2d, {STAB_TG_RES}² particles, to t = {SCENE_T_END['taylor-green']:g} s);\n"
         f"- **spinning disc** (sustained negative pressure; TOML built by `sphjet.validation.stability.spinning_disc_toml`): a "
         f"disc of water, R = {DISC_R * 100:g} cm, {DISC_RES} particles per radius, no gravity, no walls, set in rigid rotation with "

@@ -149,12 +149,18 @@ def _angular_momentum(sim):
     return float(np.sum(m * (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0])))
 
 
+#: The stability matrix and the paper's claims vary the paper's factors on its model: the
+#: delta-SPH term that dam-break-2d enables (for usable wall pressure, since session 11) would
+#: mask them, so their dam breaks run without it.
+PAPER_MODEL = {"terms.density_diffusion.enabled": False}
+
+
 def _stability_run(scene, factors, label):
     """One run of a stability scene; returns its record."""
     ov = _factor_overrides(factors)
     if scene == "dam-break":
         dx = L_DAM / STAB_DAM_RES
-        ov.update({"dx": dx, "t_end": SCENE_T_END[scene]})
+        ov.update({"dx": dx, "t_end": SCENE_T_END[scene], **PAPER_MODEL})
         sim = Simulation.from_scene("dam-break-2d", ov)
         samples = [0.25 * i for i in range(1, 13)]
         box = None
