@@ -33,7 +33,7 @@ pub struct Gauges {
     /// Samples, row by row: time, then each gauge's values in [`Gauges::columns`] order.
     pub rows: Vec<f64>,
     /// "Up" for elevation gauges: axis and sign.
-    up: (usize, f64),
+    pub up: (usize, f64),
 }
 
 impl Gauges {
@@ -250,46 +250,4 @@ fn elevation<K: Kernel, const D: usize>(
         }
     }
     sign * 0.5 * (above + below)
-}
-
-impl Gauges {
-    /// gauges.csv (a header of [`Gauges::columns`], a row per sample; NaN where dry) and
-    /// gauges.json (each gauge's name, kind, position, columns; the clock and thresholds), each
-    /// written atomically.
-    pub fn write_files(&self, dir: &std::path::Path, dim: usize) -> crate::Result<()> {
-        let columns = self.columns(dim);
-        let mut csv = columns.join(",");
-        csv.push('\n');
-        for row in self.rows.chunks_exact(columns.len()) {
-            let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
-            csv.push_str(&cells.join(","));
-            csv.push('\n');
-        }
-        crate::io::atomic_write(&dir.join("gauges.csv"), csv.as_bytes())?;
-        let gauges: Vec<serde_json::Value> = self
-            .specs
-            .iter()
-            .map(|g| {
-                serde_json::json!({
-                    "name": g.name,
-                    "kind": match g.kind { GaugeKind::Point => "point", GaugeKind::Elevation => "elevation" },
-                    "position": g.position,
-                    "columns": quantities(g.kind, dim).iter().map(|q| format!("{}.{q}", g.name)).collect::<Vec<_>>(),
-                    "dry_fraction": (g.kind == GaugeKind::Point).then(|| g.dry_fraction.unwrap_or(DRY_FRACTION)),
-                })
-            })
-            .collect();
-        let axis = ["x", "y", "z"][self.up.0];
-        let meta = serde_json::json!({
-            "interval": self.interval,
-            "samples": self.rows.len() / columns.len(),
-            "columns": columns,
-            "up": format!("{}{axis}", if self.up.1 > 0.0 { "+" } else { "-" }),
-            "surface_fraction": SURFACE_FRACTION,
-            "gauges": gauges,
-            "method": "Shepard-normalised kernel average of the fluid particles (pressure by the EOS from each particle's density); samples interpolated linearly in time between the two steps around each sample time",
-        });
-        let text = serde_json::to_string_pretty(&meta).map_err(|e| crate::Error::io("gauges.json", e))?;
-        crate::io::atomic_write(&dir.join("gauges.json"), text.as_bytes())
-    }
 }

@@ -3,6 +3,8 @@
 //! half-written file under a valid name.
 
 use crate::error::{Error, Result};
+use crate::gauges::Gauges;
+use crate::scene::GaugeKind;
 use crate::sim::Simulation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -228,4 +230,44 @@ pub fn write_npy(path: &Path, data: &[f64], cols: usize) -> Result<()> {
         bytes.extend_from_slice(&v.to_le_bytes());
     }
     atomic_write(path, &bytes)
+}
+
+/// gauges.csv (a header of [`Gauges::columns`], a row per sample; NaN where dry) and
+/// gauges.json (each gauge's name, kind, position, columns; the clock and thresholds), each
+/// written atomically.
+pub fn write_gauges(g: &Gauges, dir: &Path, dim: usize) -> Result<()> {
+    let columns = g.columns(dim);
+    let mut csv = columns.join(",");
+    csv.push('\n');
+    for row in g.rows.chunks_exact(columns.len()) {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+        csv.push_str(&cells.join(","));
+        csv.push('\n');
+    }
+    atomic_write(&dir.join("gauges.csv"), csv.as_bytes())?;
+    let gauges: Vec<serde_json::Value> = g
+        .specs
+        .iter()
+        .map(|g| {
+            serde_json::json!({
+                "name": g.name,
+                "kind": match g.kind { GaugeKind::Point => "point", GaugeKind::Elevation => "elevation" },
+                "position": g.position,
+                "columns": crate::gauges::quantities(g.kind, dim).iter().map(|q| format!("{}.{q}", g.name)).collect::<Vec<_>>(),
+                "dry_fraction": (g.kind == GaugeKind::Point).then(|| g.dry_fraction.unwrap_or(crate::gauges::DRY_FRACTION)),
+            })
+        })
+        .collect();
+    let axis = ["x", "y", "z"][g.up.0];
+    let meta = serde_json::json!({
+        "interval": g.interval,
+        "samples": g.rows.len() / columns.len(),
+        "columns": columns,
+        "up": format!("{}{axis}", if g.up.1 > 0.0 { "+" } else { "-" }),
+        "surface_fraction": crate::gauges::SURFACE_FRACTION,
+        "gauges": gauges,
+        "method": "Shepard-normalised kernel average of the fluid particles (pressure by the EOS from each particle's density); samples interpolated linearly in time between the two steps around each sample time",
+    });
+    let text = serde_json::to_string_pretty(&meta).map_err(|e| Error::io("gauges.json", e))?;
+    atomic_write(&dir.join("gauges.json"), text.as_bytes())
 }

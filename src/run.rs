@@ -343,7 +343,7 @@ pub fn drive<const D: usize>(
         write_npy(&f.output.dir.join("crossings.npy"), &rows, CROSSING_COLUMNS.len())?;
     }
     if !sim.gauges.is_empty() {
-        sim.gauges.write_files(&f.output.dir, D)?;
+        crate::io::write_gauges(&sim.gauges, &f.output.dir, D)?;
     }
     run.and(failure)?;
     report(format_args!(

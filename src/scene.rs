@@ -97,6 +97,9 @@ pub struct Scene {
     pub gauges: Vec<GaugeSpec>,
 }
 
+/// The most samples the gauges may take up to time.t_end (their rows are kept in memory).
+pub const MAX_GAUGE_SAMPLES: f64 = 1e6;
+
 /// What a gauge measures.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
@@ -1514,6 +1517,7 @@ impl Scene {
             }
             if let Some(t) = g.interval {
                 positive(&f("interval"), t)?;
+
                 let first = self.gauge_interval();
                 if t != first {
                     return Err(Error::input(
@@ -1538,6 +1542,24 @@ impl Scene {
                 return Err(Error::input(
                     f("kind"),
                     "an elevation gauge needs gravity along one axis (or none), to know which way is up",
+                ));
+            }
+        }
+        if let Some(first) = self.gauges.first() {
+            let t = self.gauge_interval();
+            if self.time.t_end / t > MAX_GAUGE_SAMPLES {
+                let field = match self.gauges.iter().position(|g| g.interval.is_some()) {
+                    Some(i) => format!("gauge.{i}.interval"),
+                    None => "time.output_interval".to_string(),
+                };
+                return Err(Error::input(
+                    field,
+                    format!(
+                        "the gauges (first: {}) would take {:.3e} samples to time.t_end; expected an interval of at least t_end / {MAX_GAUGE_SAMPLES:e} = {:e} s, got {t:e}",
+                        first.name,
+                        self.time.t_end / t,
+                        self.time.t_end / MAX_GAUGE_SAMPLES
+                    ),
                 ));
             }
         }

@@ -171,7 +171,7 @@ def test_simulation_gauges_are_the_files_columns(tmp_path):
     assert list(got) == list(table.columns)
     for c in table.columns:
         np.testing.assert_array_equal(got[c], table[c].to_numpy())
-    assert sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02}).gauges() == {}
+    assert sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02, "gauge": []}).gauges() == {}
 
 
 def test_a_simulation_from_arrays_restarts_bit_identically(tmp_path):

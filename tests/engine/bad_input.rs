@@ -217,10 +217,15 @@ fn empty_scenes_are_refused() {
         assert_eq!(f, "test scene", "an empty scene names its origin");
         assert!(m.contains("empty"), "{m}");
     }
-    // A scene without fluid blocks.
+    // A scene without fluid blocks parses (fluid may come from arrays) but does not build alone.
     let no_block = BASE.replace("[[block]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.1]\n", "");
     assert!(!no_block.contains("[[block]]"));
-    assert_eq!(parse_err(&no_block, "no block").0, "block");
+    let scene = Scene::parse("test scene", &no_block, &[]).expect("a scene without blocks parses");
+    match sphjet::Simulation::<2>::new(scene) {
+        Err(sphjet::Error::Input { field, .. }) => assert_eq!(field, "block"),
+        Err(e) => panic!("expected an input error naming block, got {e}"),
+        Ok(_) => panic!("a scene with no fluid was built"),
+    }
 }
 
 #[test]

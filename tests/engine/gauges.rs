@@ -139,6 +139,7 @@ fn bad_gauges_are_refused_by_name() {
         (r#"[{name = "a", kind = "point", position = [0.1]}]"#, "gauge.0.position"),
         (r#"[{name = "a", kind = "point", position = [0.1, 9.0]}]"#, "gauge.0.position"),
         (r#"[{name = "a", kind = "point", position = [0.1, 0.1], interval = 0.0}]"#, "gauge.0.interval"),
+        (r#"[{name = "a", kind = "point", position = [0.1, 0.1], interval = 1e-30}]"#, "gauge.0.interval"),
         (
             r#"[{name = "a", kind = "point", position = [0.1, 0.1], interval = 0.1}, {name = "b", kind = "point", position = [0.1, 0.1], interval = 0.2}]"#,
             "gauge.1.interval",

@@ -1,1 +1,2 @@
-"""Analysis of sphjet runs (sheet diagnostics for impinging jets: :mod:`sphjet.analysis.jets`)."""
+"""Analysis of sphjet runs: sheet diagnostics for impinging jets (:mod:`sphjet.analysis.jets`)
+and the drops of a spray (:mod:`sphjet.analysis.spray`)."""

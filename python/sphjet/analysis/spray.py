@@ -1,0 +1,375 @@
+"""The drops of a spray, from particle arrays.
+
+A drop is a connected component of the liquid particles: two particles belong to the same drop
+when a chain of particles links them, each link shorter than the link length (by default
+``DEFAULT_LINK_OVER_DX`` times the particle spacing Δx). :func:`components` labels the
+particles, :func:`drops` sums each component (particle count, volume, volume-equivalent
+diameter, volume-weighted centroid and velocity), and :func:`statistics`, :func:`histogram`,
+:func:`fit_rosin_rammler` and :func:`fit_gamma` describe the drop-size distribution.
+
+Conventions: units are SI (m, m³, m/s); the dimension is ``positions.shape[1]``, 2 or 3; a
+particle's volume is its mass over its density (in the engine's initial lattice, Δx^dim). In
+2-D a "volume" is an area per unit depth (m²) and its equivalent diameter is a circle's,
+(4A/π)^(1/2); in 3-D it is a sphere's, (6V/π)^(1/3). Drops resolved by only a few particles
+have meaningless sizes, so the statistics count only drops of at least ``min_particles``
+particles (14 by default: a sphere of D = 3Δx holds π/6·3³ ≈ 14 particles). Domains are not
+periodic: a drop split by a periodic boundary counts as two.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+from scipy import optimize, stats
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+from scipy.special import digamma
+
+__all__ = [
+    "DEFAULT_LINK_OVER_DX",
+    "components",
+    "drops",
+    "fit_gamma",
+    "fit_rosin_rammler",
+    "histogram",
+    "statistics",
+]
+
+# The default link length, in particle spacings Δx. Particles of one liquid body sit about Δx
+# apart (weakly compressible: compressed or stretched by a few %, more in thinning ligaments
+# and at free surfaces where the arrangement is disordered); on a lattice the next neighbours
+# are the diagonals at √2 Δx = 1.41 Δx and √3 Δx = 1.73 Δx. 1.5 Δx links face neighbours even
+# stretched by 50 % and face-diagonal ones stretched by up to 6 % (18 links per particle in a
+# cubic lattice, 8 in a square one: a well-connected graph), and separates two bodies as soon
+# as their nearest particles are more than 1.5 Δx apart, a gap of 0.5 Δx beyond the normal
+# spacing. The SPH kernel support, 2h = 2.6 Δx at h/Δx = 1.3, would be too long: drops that have
+# separated but still sit within one kernel support of each other (a gap up to 1.6 Δx) would
+# count as one. A larger link merges near-contact drops and dense clusters (fewer, larger
+# drops) and makes the pair search slower (pairs grow as link^dim); a smaller one, near or
+# below 1.1 Δx, breaks stretched ligaments and disordered surfaces into spurious small drops.
+DEFAULT_LINK_OVER_DX = 1.5
+
+
+# --------------------------------------------------------------------------------- checks
+
+
+def _finite_array(name, value, ndim):
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: cannot be read as an array of numbers") from None
+    if a.ndim != ndim:
+        raise ValueError(f"{name}: has {a.ndim} dimensions, shape {a.shape}; expected {ndim}")
+    bad = int(np.count_nonzero(~np.isfinite(a)))
+    if bad:
+        raise ValueError(f"{name}: {bad} non-finite values; expected finite numbers")
+    return a
+
+
+def _positions(positions):
+    p = _finite_array("positions", positions, 2)
+    if p.shape[1] not in (2, 3):
+        raise ValueError(f"positions: shape {p.shape}; expected (N, 2) or (N, 3)")
+    return p
+
+
+def _positive(name, value, n=None, per="drop"):
+    a = _finite_array(name, value, 1)
+    if n is not None and len(a) != n:
+        raise ValueError(f"{name}: length {len(a)}; expected {n}, one per {per}")
+    bad = int(np.count_nonzero(a <= 0))
+    if bad:
+        raise ValueError(f"{name}: {bad} non-positive values; expected positive numbers")
+    return a
+
+
+def _link(link):
+    if isinstance(link, bool) or not isinstance(link, numbers.Real) or not math.isfinite(link) or link <= 0:
+        raise ValueError(f"link: {link!r}; expected a positive finite length (e.g. DEFAULT_LINK_OVER_DX * dx)")
+    return float(link)
+
+
+def _diameter(volume, dim):
+    volume = np.asarray(volume, dtype=float)
+    if dim == 3:
+        return np.cbrt(6.0 * volume / np.pi)
+    return np.sqrt(4.0 * volume / np.pi)
+
+
+# ------------------------------------------------------------------------------ components
+
+
+def _components(p, link):
+    """Labels (largest first), particle counts per label, first particle index per label."""
+    n = len(p)
+    if n == 0:
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    tree = cKDTree(p, balanced_tree=False, compact_nodes=False)
+    # query_pairs keeps distance <= r; the largest double below link makes it distance < link.
+    pairs = tree.query_pairs(np.nextafter(link, 0.0), output_type="ndarray")
+    graph = csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, raw = connected_components(graph, directed=False)
+    _, first, counts = np.unique(raw, return_index=True, return_counts=True)
+    order = np.lexsort((first, -counts))  # most particles first, then lowest first index
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return rank[raw], counts[order], first[order]
+
+
+def components(positions, link):
+    """Connected components of particles, two particles linked when closer than ``link``.
+
+    Parameters
+    ----------
+    positions : (N, dim) array, dim 2 or 3, m.
+    link : float, m; typically ``DEFAULT_LINK_OVER_DX * dx``.
+
+    Returns
+    -------
+    labels : (N,) int array. Label 0 is the component with the most particles (ties: the
+        one holding the lowest particle index), then 1, 2, ...
+    """
+    p = _positions(positions)
+    return _components(p, _link(link))[0]
+
+
+def drops(positions, volumes, link, velocities=None):
+    """The drops (connected components) of a set of liquid particles, largest volume first.
+
+    Parameters
+    ----------
+    positions : (N, dim) array, dim 2 or 3, m.
+    volumes : (N,) array of particle volumes, m³ (m² per unit depth in 2-D), positive.
+    link : float, m; two particles are linked when closer than this.
+    velocities : (N, dim) array, m/s, optional.
+
+    Returns
+    -------
+    dict of arrays, one entry per drop (every component, single particles included), ordered
+    by volume, largest first (ties: lower ``label`` first):
+    ``n_particles`` (int), ``volume`` (sum of particle volumes), ``diameter``
+    (volume-equivalent: (6V/π)^(1/3) in 3-D, (4A/π)^(1/2) in 2-D), ``centroid`` ((n, dim),
+    volume-weighted), ``velocity`` ((n, dim), volume-weighted mean; only when
+    ``velocities`` is given) and ``label`` (the drop's label in :func:`components`).
+    """
+    p = _positions(positions)
+    n, dim = p.shape
+    v = _positive("volumes", volumes, n, per="particle")
+    link = _link(link)
+    u = None
+    if velocities is not None:
+        u = _finite_array("velocities", velocities, 2)
+        if u.shape != p.shape:
+            raise ValueError(f"velocities: shape {u.shape}; expected {p.shape}, the shape of positions")
+
+    labels, counts, first = _components(p, link)
+    m = len(counts)
+    volume = np.bincount(labels, weights=v, minlength=m).astype(float)  # float when N = 0 too
+
+    def weighted_mean(x):
+        # Relative to each component's first particle: exact for a uniform field, and no
+        # cancellation when coordinates are large compared with the drop.
+        ref = x[first]
+        dx = x - ref[labels]
+        return (
+            ref
+            + np.stack([np.bincount(labels, weights=v * dx[:, k], minlength=m) for k in range(dim)], 1)
+            / (volume[:, None])
+        )
+
+    order = np.argsort(-volume, kind="stable")
+    out = {
+        "n_particles": counts[order],
+        "volume": volume[order],
+        "diameter": _diameter(volume[order], dim),
+        "centroid": weighted_mean(p)[order],
+    }
+    if u is not None:
+        out["velocity"] = weighted_mean(u)[order]
+    out["label"] = order.astype(np.intp)
+    return out
+
+
+# ------------------------------------------------------------------------------ statistics
+
+
+def _drop_volumes(d, volumes):
+    """Drop volumes as given, or spheres' πD³/6 (3-D drops) when None."""
+    if volumes is None:
+        return np.pi / 6.0 * d**3
+    return _positive("volumes", volumes, len(d))
+
+
+def _volume_cdf(d, v, midpoint=False):
+    """Sorted diameters and the cumulative volume fraction at each (see statistics)."""
+    o = np.argsort(d, kind="stable")
+    d, v = d[o], v[o]
+    c = np.cumsum(v)
+    total = c[-1]
+    if midpoint:
+        c = c - 0.5 * v
+    return d, c / total
+
+
+def statistics(diameters, volumes=None, n_particles=None, min_particles=14):
+    """Drop-size statistics over the resolved drops (``n_particles >= min_particles``).
+
+    Parameters
+    ----------
+    diameters : (n,) array of drop diameters, m, positive (e.g. ``drops(...)["diameter"]``).
+    volumes : (n,) array of drop volumes, optional; by default πD³/6 (3-D drops). In 2-D pass
+        the drops' areas.
+    n_particles : (n,) int array, optional; None counts every drop as resolved.
+    min_particles : int, the fewest particles of a resolved drop (14 ≈ D = 3Δx in 3-D).
+
+    Returns
+    -------
+    dict: ``count`` and ``count_unresolved`` (numbers of drops), ``D10`` (arithmetic mean
+    diameter), ``D32`` (Sauter mean, ΣD³/ΣD²), ``Dv10``, ``Dv50``, ``Dv90``, ``span``
+    ((Dv90 − Dv10)/Dv50) and ``resolved_min_diameter``; the diameters are NaN when no drop is
+    resolved.
+
+    Notes
+    -----
+    Dv_p is the diameter below which the fraction p of the resolved volume lies. Sort the
+    resolved drops by diameter, D_1 ≤ … ≤ D_n, and let C_i = (V_1 + … + V_i)/ΣV be the
+    volume fraction in drops up to and including drop i (so C_n = 1); Dv_p linearly
+    interpolates D against C at p (``np.interp(p, C, D)``), and is D_1 when p ≤ C_1.
+    """
+    d = _positive("diameters", diameters)
+    v = _drop_volumes(d, volumes)
+    if isinstance(min_particles, bool) or not isinstance(min_particles, numbers.Integral) or min_particles < 0:
+        raise ValueError(f"min_particles: {min_particles!r}; expected a non-negative integer")
+    if n_particles is None:
+        resolved = np.ones(len(d), dtype=bool)
+    else:
+        k = _finite_array("n_particles", n_particles, 1)
+        if len(k) != len(d):
+            raise ValueError(f"n_particles: length {len(k)}; expected {len(d)}, one per drop")
+        if np.any(k < 1) or np.any(k != np.round(k)):
+            raise ValueError("n_particles: expected positive integers")
+        resolved = k >= min_particles
+    d, v = d[resolved], v[resolved]
+    out = {"count": len(d), "count_unresolved": int(np.count_nonzero(~resolved))}
+    nan = float("nan")
+    if len(d) == 0:
+        out.update(D10=nan, D32=nan, Dv10=nan, Dv50=nan, Dv90=nan, span=nan, resolved_min_diameter=nan)
+        return out
+    ds, c = _volume_cdf(d, v)
+    dv10, dv50, dv90 = (float(x) for x in np.interp([0.1, 0.5, 0.9], c, ds))
+    out.update(
+        D10=float(np.mean(d)),
+        D32=float(np.sum(d**3) / np.sum(d**2)),
+        Dv10=dv10,
+        Dv50=dv50,
+        Dv90=dv90,
+        span=(dv90 - dv10) / dv50,
+        resolved_min_diameter=float(ds[0]),
+    )
+    return out
+
+
+def histogram(diameters, volumes=None, bins=20):
+    """Number and volume histograms of drop diameters.
+
+    Parameters
+    ----------
+    diameters : (n,) array, m, positive.
+    volumes : (n,) array, optional; by default πD³/6 (3-D drops). In 2-D pass the areas.
+    bins : int, sequence of edges or a string, as for ``np.histogram``.
+
+    Returns
+    -------
+    edges : (nbins + 1,) array; counts : (nbins,) int array, drops per bin;
+    volume_fraction : (nbins,) array, each bin's share of the total volume of all the drops
+    (so it sums to less than 1 when given edges leave drops out).
+    """
+    d = _positive("diameters", diameters)
+    v = _drop_volumes(d, volumes)
+    try:
+        counts, edges = np.histogram(d, bins=bins)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"bins: {e}; expected a positive int, increasing edges or a numpy bin rule") from None
+    vol, _ = np.histogram(d, bins=edges, weights=v)
+    total = np.sum(v)
+    return edges, counts, vol / total if total > 0 else vol
+
+
+# ------------------------------------------------------------------------------------ fits
+
+
+def fit_rosin_rammler(diameters, volumes):
+    """Fit the Rosin–Rammler volume distribution Q(D) = 1 − exp(−(D/X)^q).
+
+    Least squares on the volume-cumulative distribution: minimises Σ_i (Q(D_i) − C_i)² over
+    the drops sorted by diameter, with midpoint plotting positions
+    C_i = (V_1 + … + V_(i−1) + V_i/2)/ΣV (unbiased for many drops; all in (0, 1)), started from
+    the straight-line fit of ln(−ln(1 − C)) against ln D.
+
+    Parameters
+    ----------
+    diameters : (n,) array, m, positive; at least two distinct values.
+    volumes : (n,) array of drop volumes (any positive weights), same length.
+
+    Returns
+    -------
+    X : float, the characteristic diameter (Q(X) = 1 − 1/e ≈ 0.632), m.
+    q : float, the spread exponent (larger is narrower).
+    """
+    d = _positive("diameters", diameters)
+    v = _positive("volumes", volumes, len(d))
+    if len(np.unique(d)) < 2:
+        raise ValueError("diameters: fewer than two distinct values; expected a spread of sizes to fit")
+    ds, c = _volume_cdf(d, v, midpoint=True)
+    lnd = np.log(ds)
+    y = np.log(-np.log1p(-c))
+    q0, b = np.polyfit(lnd, y, 1)
+    if not (np.isfinite(q0) and q0 > 0):
+        q0, b = 1.0, -np.log(np.median(ds))
+    lnx0 = -b / q0
+
+    def residual(theta):
+        lnx, lnq = theta
+        with np.errstate(over="ignore"):  # trial steps far out: z = inf gives Q = 1, fine
+            z = np.exp(np.exp(lnq) * (lnd - lnx))
+        return -np.expm1(-z) - c
+
+    fit = optimize.least_squares(residual, [lnx0, math.log(q0)], method="lm", xtol=1e-12, ftol=1e-12)
+    lnx, lnq = fit.x
+    return float(math.exp(lnx)), float(math.exp(lnq))
+
+
+def fit_gamma(diameters, weights=None):
+    """Fit a gamma distribution to the drop-number diameters, by maximum likelihood.
+
+    The location is fixed at 0: pdf(D) = D^(a−1) e^(−D/s) / (Γ(a) s^a).
+
+    Parameters
+    ----------
+    diameters : (n,) array, m, positive; at least two distinct values.
+    weights : (n,) array of positive weights (e.g. multiplicities), optional. Unweighted is
+        ``scipy.stats.gamma.fit(diameters, floc=0)``; weighted maximises Σ w log pdf, which
+        for integer weights equals the fit to the diameters repeated w times.
+
+    Returns
+    -------
+    shape : float, a; scale : float, s, m (mean a·s).
+    """
+    d = _positive("diameters", diameters)
+    if len(np.unique(d)) < 2:
+        raise ValueError("diameters: fewer than two distinct values; expected a spread of sizes to fit")
+    if weights is None:
+        shape, _, scale = stats.gamma.fit(d, floc=0)
+        return float(shape), float(scale)
+    w = _positive("weights", weights, len(d))
+    w = w / np.sum(w)
+    mean = float(np.sum(w * d))
+    s = math.log(mean) - float(np.sum(w * np.log(d)))  # > 0 for distinct diameters (Jensen)
+    if not s > 0:
+        raise ValueError("diameters: too close to equal for a gamma fit; expected a spread of sizes")
+    # The ML shape solves ln a − ψ(a) = s; 1/(2a) < ln a − ψ(a) < 1/a brackets it in (1/2s, 1/s).
+    shape = optimize.brentq(lambda a: math.log(a) - digamma(a) - s, 0.49 / s, 1.01 / s, rtol=1e-13)
+    return float(shape), mean / shape
