@@ -51,6 +51,18 @@ def _check_dim(dim) -> int:
     return int(dim)
 
 
+def _check_closed(name, count, what, parts, cell, expected):
+    """Raise unless every one of the `parts` (edges, vertices) belongs to exactly two cells."""
+    one, many = int((count == 1).sum()), int((count > 2).sum())
+    if one or many:
+        found = []
+        if one:
+            found.append(f"{one} {parts} belong to one {cell} only")
+        if many:
+            found.append(f"{many} {parts} belong to more than two {cell}s")
+        raise ValueError(f"{name}: the {what} is not closed: {', '.join(found)}; expected {expected}")
+
+
 def read_surface(mesh, dim: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Read and validate a closed surface mesh.
 
@@ -148,31 +160,24 @@ def read_surface(mesh, dim: int = 3) -> tuple[np.ndarray, np.ndarray]:
     if dim == 3:
         edges = np.sort(cells[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
         _, count = np.unique(edges, axis=0, return_counts=True)
-        one, many = int((count == 1).sum()), int((count > 2).sum())
-        if one or many:
-            what = []
-            if one:
-                what.append(f"{one} edges belong to one triangle only")
-            if many:
-                what.append(f"{many} edges belong to more than two triangles")
-            raise ValueError(
-                f"{name}: the surface is not closed: {', '.join(what)}; "
-                "expected a closed (watertight) surface, every edge shared by exactly two triangles"
-            )
+        _check_closed(
+            name,
+            count,
+            "surface",
+            "edges",
+            "triangle",
+            "a closed (watertight) surface, every edge shared by exactly two triangles",
+        )
     else:
         count = np.bincount(cells.reshape(-1))
-        count = count[count > 0]
-        one, many = int((count == 1).sum()), int((count > 2).sum())
-        if one or many:
-            what = []
-            if one:
-                what.append(f"{one} vertices belong to one segment only")
-            if many:
-                what.append(f"{many} vertices belong to more than two segments")
-            raise ValueError(
-                f"{name}: the curve is not closed: {', '.join(what)}; "
-                "expected closed polylines, every vertex shared by exactly two segments"
-            )
+        _check_closed(
+            name,
+            count[count > 0],
+            "curve",
+            "vertices",
+            "segment",
+            "closed polylines, every vertex shared by exactly two segments",
+        )
     _, uv = np.unique(cells, return_inverse=True)  # compact again after dropping cells
     keep = np.unique(cells)
     return np.ascontiguousarray(verts[keep], dtype=np.float64), uv.reshape(-1, dim).astype(np.int64)
