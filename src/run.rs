@@ -59,12 +59,13 @@ pub struct RunOptions {
 
 /// The files a run writes into its folder (frames/ is a folder), and so the files that a
 /// forced new run removes: a user's other files in the folder are left alone.
-pub const RUN_FILES: [&str; 10] = [
+pub const RUN_FILES: [&str; 11] = [
     "frames",
     "run.pvd",
     "summary.json",
     checkpoint::FILE_NAME,
     "crossings.npy",
+    "drops.npy",
     "gauges.csv",
     "gauges.json",
     "scene.toml",

@@ -182,6 +182,20 @@ def test_short_low_resolution_run_of_the_scene(run_cli, tmp_path):
     with Image.open(out / "views.gif") as gif:
         assert gif.n_frames == min(40, summary["frames"])
     assert "sphjet: jets: sheet normal" in r.stderr
+    # The spray: drops per frame in drops.npy, the intact sheet's breakup length in summary.json.
+    spray = summary["spray"]
+    assert "error" not in spray, spray
+    rows = np.load(out / "drops.npy")
+    assert rows.shape[1] == len(spray["columns"]) == 11
+    times = np.unique(rows[:, 0])
+    assert np.all(np.isin(rows[rows[:, -1] == 1, 0], times)) and (rows[:, -1] == 1).sum() == len(times)
+    # The intact sheet holds most of the post-impingement liquid and reaches beyond the
+    # impingement region; every drop's volume is a sum of particle volumes (about dx³ each).
+    for t in times:
+        frame = rows[rows[:, 0] == t]
+        assert frame[frame[:, -1] == 1, 2][0] >= 0.5 * frame[:, 2].sum()
+    assert 0 < spray["breakup_length"]["mean"] < 0.05
+    assert abs(rows[:, 2] / rows[:, 1] / 0.0005**3 - 1).max() < 0.2
 
 
 def test_unequal_jets_sheet_follows_momentum_balance(run_cli, tmp_path):

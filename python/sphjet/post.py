@@ -1,7 +1,8 @@
 """Post-processing of a run's output folder, the one step after the run driver (src/run.rs)
 that lives in Python: ``sphjet run`` (the console script) and ``Simulation.run(out=...)`` both
 call ``post_process``, so both leave the same folder. For runs with flux probes (the
-impinging jets): the sheet diagnostics (``summary.json`` gains a ``jets`` section), the two
+impinging jets): the sheet diagnostics (``summary.json`` gains a ``jets`` section), the spray
+(a ``spray`` section and ``drops.npy``, ``sphjet.analysis.spray.analyse_run``), the two
 views as ``views.png`` and their animation over the run's frames as ``views.gif``."""
 
 from __future__ import annotations
@@ -19,6 +20,26 @@ def post_process(out_dir: str | os.PathLike) -> None:
         _post_process_jets(out_dir)
 
 
+def _spray(out_dir: Path) -> dict:
+    """The spray section (``sphjet.analysis.spray.analyse_run``) and drops.npy, written
+    atomically; a failure is reported in the section, not raised, so the jets diagnostics stay."""
+    import numpy as np
+
+    from .analysis import spray
+
+    try:
+        section, rows = spray.analyse_run(out_dir)
+    except Exception as e:  # reported in summary.json and on stderr
+        print(f"sphjet: spray diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
+        return {"error": f"{type(e).__name__}: {e}"}
+    tmp = out_dir / ".drops.npy.tmp"
+    with open(tmp, "wb") as f:
+        np.save(f, rows)
+    os.replace(tmp, out_dir / "drops.npy")
+    section["file"] = "drops.npy"
+    return section
+
+
 def _post_process_jets(out_dir: Path) -> None:
     from .analysis import jets
     from .plots import jet_animation, jet_views
@@ -27,6 +48,7 @@ def _post_process_jets(out_dir: Path) -> None:
     result = jets.analyse(out_dir)
     summary = json.loads(summary_path.read_text())
     summary["jets"] = result
+    summary["spray"] = _spray(out_dir)
     tmp = summary_path.with_name(".summary.json.tmp")
     tmp.write_text(json.dumps(summary, indent=2))
     os.replace(tmp, summary_path)

@@ -30,7 +30,10 @@ from scipy.special import digamma
 
 __all__ = [
     "DEFAULT_LINK_OVER_DX",
+    "DROP_COLUMNS",
+    "analyse_run",
     "components",
+    "frame_drops",
     "drops",
     "fit_gamma",
     "fit_rosin_rammler",
@@ -373,3 +376,105 @@ def fit_gamma(diameters, weights=None):
     # The ML shape solves ln a − ψ(a) = s; 1/(2a) < ln a − ψ(a) < 1/a brackets it in (1/2s, 1/s).
     shape = optimize.brentq(lambda a: math.log(a) - digamma(a) - s, 0.49 / s, 1.01 / s, rtol=1e-13)
     return float(shape), mean / shape
+
+
+#: Columns of drops.npy: one row per drop per output frame (post-impingement liquid only);
+#: ``intact`` is 1 for the intact sheet, the drop that holds the particle nearest the
+#: impingement point.
+DROP_COLUMNS = ("time", "n_particles", "volume", "diameter", "x", "y", "z", "vx", "vy", "vz", "intact")
+
+
+def frame_drops(frame, link, centre):
+    """The drops of one output frame (a ``meshio.Mesh`` of a run): its post-impingement fluid
+    particles, volumes m/ρ. Returns (drops dict, index of the intact sheet, breakup length: the
+    largest distance from ``centre`` of an intact-sheet particle), or (None, None, nan) when the
+    frame holds no post-impingement liquid."""
+    from .._core import POST_IMPINGEMENT
+
+    pd_ = frame.point_data
+    keep = (pd_["kind"].ravel() == 0) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
+    if not keep.any():
+        return None, None, math.nan
+    x = np.asarray(frame.points, dtype=float)[keep]
+    vol = pd_["mass"].ravel()[keep] / pd_["density"].ravel()[keep]
+    v = np.asarray(pd_["velocity"], dtype=float).reshape(len(keep), -1)[keep]
+    labels = components(x, link)
+    d = drops(x, vol, link, velocities=v)
+    r = np.linalg.norm(x - np.asarray(centre, dtype=float), axis=1)
+    sheet_label = labels[np.argmin(r)]
+    intact = int(np.flatnonzero(d["label"] == sheet_label)[0])
+    return d, intact, float(r[labels == sheet_label].max())
+
+
+def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, window=None):
+    """The spray of a jets run's output folder, over its frames: (summary dict, drops.npy rows).
+
+    The summary holds the link length, the window (default: the last 40 % of the run, as the
+    jets diagnostics), the breakup length of the intact sheet (mean, spread, per frame) and the
+    size statistics of the other drops pooled over the window's frames (:func:`statistics`),
+    with a Rosin–Rammler fit when at least 10 drops are resolved. The drop sizes are in units
+    the resolution sets: a drop of a few Δx is resolution, not physics (``resolved_min_diameter``
+    and ``dx`` are given to compare)."""
+    import json
+    import tomllib
+    from pathlib import Path
+
+    from ..io import read_frames
+
+    out_dir = Path(out_dir)
+    summary = json.loads((out_dir / "summary.json").read_text())
+    scene = tomllib.loads((out_dir / "scene.toml").read_text())
+    dx = float(summary["dx"])
+    link = link_over_dx * dx
+    centre = scene["probes"]["centre"]
+    t_end = float(summary["time"])
+    t_min, t_max = window or (0.6 * t_end, t_end)
+    rows, breakup = [], []
+    pooled = {"diameter": [], "volume": [], "n_particles": []}
+    for t, frame in read_frames(out_dir):
+        d, intact, length = frame_drops(frame, link, centre)
+        if d is None:
+            continue
+        n = len(d["volume"])
+        flag = np.zeros(n)
+        flag[intact] = 1.0
+        rows.append(
+            np.column_stack(
+                [np.full(n, t), d["n_particles"], d["volume"], d["diameter"], d["centroid"], d["velocity"], flag]
+            )
+        )
+        if t_min <= t <= t_max * (1 + 1e-12):
+            breakup.append((t, length))
+            others = np.arange(n) != intact
+            for k in pooled:
+                pooled[k].append(d[k][others])
+    table = np.vstack(rows) if rows else np.zeros((0, len(DROP_COLUMNS)))
+    result = {
+        "link": link,
+        "link_over_dx": link_over_dx,
+        "dx": dx,
+        "min_particles": min_particles,
+        "window": [t_min, t_max],
+        "frames_in_window": len(breakup),
+        "columns": list(DROP_COLUMNS),
+    }
+    if breakup:
+        lengths = np.array([b[1] for b in breakup])
+        result["breakup_length"] = {
+            "mean": float(lengths.mean()),
+            "std": float(lengths.std()),
+            "per_frame": [[float(t), float(b)] for t, b in breakup],
+        }
+        diam, vol, cnt = (np.concatenate(pooled[k]) for k in ("diameter", "volume", "n_particles"))
+        stats_ = statistics(diam, vol, cnt, min_particles=min_particles) if len(diam) else statistics(np.zeros(0))
+        # NaN (no resolved drop) as null, as summary.json writes non-finite values.
+        result["drops"] = {
+            k: (None if isinstance(v, float) and math.isnan(v) else v if isinstance(v, float) else int(v))
+            for k, v in stats_.items()
+        }
+        result["drops"]["per_frame"] = float(len(diam)) / len(breakup)
+        resolved = cnt >= min_particles
+        if resolved.sum() >= 10 and np.ptp(diam[resolved]) > 0:
+            x_rr, q_rr = fit_rosin_rammler(diam[resolved], vol[resolved])
+            result["drops"]["rosin_rammler"] = {"X": float(x_rr), "q": float(q_rr)}
+    return result, table
