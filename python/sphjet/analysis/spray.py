@@ -33,10 +33,10 @@ __all__ = [
     "DROP_COLUMNS",
     "analyse_run",
     "components",
-    "frame_drops",
     "drops",
     "fit_gamma",
     "fit_rosin_rammler",
+    "frame_drops",
     "histogram",
     "statistics",
 ]
