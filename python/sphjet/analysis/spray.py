@@ -446,8 +446,8 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
         if t_min <= t <= t_max * (1 + 1e-12):
             breakup.append((t, length))
             others = np.arange(n) != intact
-            for k in pooled:
-                pooled[k].append(d[k][others])
+            for k, parts in pooled.items():
+                parts.append(d[k][others])
     table = np.vstack(rows) if rows else np.zeros((0, len(DROP_COLUMNS)))
     result = {
         "link": link,
