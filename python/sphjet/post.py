@@ -12,6 +12,8 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
+
 
 def post_process(out_dir: str | os.PathLike) -> None:
     """Post-process a run's folder: the jets diagnostics when it has probe crossings."""
@@ -23,8 +25,6 @@ def post_process(out_dir: str | os.PathLike) -> None:
 def _spray(out_dir: Path) -> dict:
     """The spray section (``sphjet.analysis.spray.analyse_run``) and drops.npy, written
     atomically; a failure is reported in the section, not raised, so the jets diagnostics stay."""
-    import numpy as np
-
     from .analysis import spray
 
     try:

@@ -18,8 +18,11 @@ periodic: a drop split by a periodic boundary counts as two.
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
+import tomllib
+from pathlib import Path
 
 import numpy as np
 from scipy import optimize, stats
@@ -27,6 +30,9 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from scipy.special import digamma
+
+from .._core import POST_IMPINGEMENT
+from ..io import read_frames
 
 __all__ = [
     "DEFAULT_LINK_OVER_DX",
@@ -389,8 +395,6 @@ def frame_drops(frame, link, centre):
     particles, volumes m/ρ. Returns (drops dict, index of the intact sheet, breakup length: the
     largest distance from ``centre`` of an intact-sheet particle), or (None, None, nan) when the
     frame holds no post-impingement liquid."""
-    from .._core import POST_IMPINGEMENT
-
     pd_ = frame.point_data
     keep = (pd_["kind"].ravel() == 0) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
     if not keep.any():
@@ -415,12 +419,6 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
     with a Rosin–Rammler fit when at least 10 drops are resolved. The drop sizes are in units
     the resolution sets: a drop of a few Δx is resolution, not physics (``resolved_min_diameter``
     and ``dx`` are given to compare)."""
-    import json
-    import tomllib
-    from pathlib import Path
-
-    from ..io import read_frames
-
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
     scene = tomllib.loads((out_dir / "scene.toml").read_text())
