@@ -430,6 +430,34 @@ fn check_overlap<const D: usize>(s: &Scene, p: &Particles<D>, source: &[u32]) ->
     Ok(())
 }
 
+/// Densities from pressures by the inverse EOS; a pressure that is not finite or not above
+/// −P0 is refused, naming `field` and the row.
+pub fn densities_from_pressures(field: &str, pressure: &[f64], eos: &Tait) -> Result<Vec<f64>> {
+    if let Some(i) = pressure.iter().position(|q| !q.is_finite() || *q <= -eos.p0) {
+        return Err(Error::input(
+            field,
+            format!("expected a finite pressure above -P0 = {:e} Pa, got {} in row {i}", -eos.p0, pressure[i]),
+        ));
+    }
+    Ok(pressure.iter().map(|&q| eos.density(q)).collect())
+}
+
+/// Every density of the rows `checked` selects must be positive, finite and within `band`
+/// (guards.density_band) of ρ0; the first that is not is refused, naming `field` and the row.
+pub fn check_densities(field: &str, rho: &[f64], eos: &Tait, band: f64, checked: impl Fn(usize) -> bool) -> Result<()> {
+    let bad = |r: f64| !(r.is_finite() && r > 0.0 && (r / eos.rho0 - 1.0).abs() <= band);
+    match (0..rho.len()).find(|&i| checked(i) && bad(rho[i])) {
+        Some(i) => Err(Error::input(
+            field,
+            format!(
+                "expected a density within guards.density_band = {band} of rho0 = {} kg/m³, got {} in row {i}",
+                eos.rho0, rho[i]
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Particles given as arrays (Python's `Simulation.from_particles`), added to a scene's own
 /// blocks and walls before the first step. Fluid rows take a velocity (default 0), a density
 /// or a pressure (not both; default ρ0) and a mass (default ρ dx^D); wall rows a prescribed
@@ -504,27 +532,12 @@ impl<const D: usize> Added<D> {
             }
             (None, Some(pr)) => {
                 rows("fluid.pressure", pr.len(), n)?;
-                if let Some(i) = pr.iter().position(|q| !q.is_finite() || *q <= -eos.p0) {
-                    return Err(Error::input(
-                        "fluid.pressure",
-                        format!("expected a finite pressure above -P0 = {:e} Pa, got {} in row {i}", -eos.p0, pr[i]),
-                    ));
-                }
-                pr.iter().map(|&q| eos.density(q)).collect()
+                densities_from_pressures("fluid.pressure", pr, eos)?
             }
             (None, None) => vec![eos.rho0; n],
         };
         let field = if self.fluid_density.is_some() { "fluid.density" } else { "fluid.pressure" };
-        if let Some(i) = density.iter().position(|r| !(r.is_finite() && *r > 0.0 && (r / eos.rho0 - 1.0).abs() <= band))
-        {
-            return Err(Error::input(
-                field,
-                format!(
-                    "expected a density within guards.density_band = {band} of rho0 = {} kg/m³, got {} in row {i}",
-                    eos.rho0, density[i]
-                ),
-            ));
-        }
+        check_densities(field, &density, eos, band, |_| true)?;
         let vol = s.dx.powi(D as i32);
         if let Some(m) = &self.fluid_mass {
             rows("fluid.mass", m.len(), n)?;

@@ -577,16 +577,23 @@ impl<const D: usize> Simulation<D> {
     /// follows from the equation of state. Each must be positive and within guards.density_band.
     pub fn set_fluid_density(&mut self, rho: &[f64]) -> Result<()> {
         self.check_rows("density", rho.len())?;
-        let band = self.scene.guards.density_band;
-        let rho0 = self.model.eos.rho0;
-        for (i, &r) in rho.iter().enumerate() {
-            if self.particles.kind[i] == Kind::Fluid && !(r.is_finite() && r > 0.0 && (r / rho0 - 1.0).abs() <= band) {
-                return Err(Error::input(
-                    "density",
-                    format!("expected a density within guards.density_band = {band} of rho0 = {rho0} kg/m³, got {r} in row {i}"),
-                ));
-            }
-        }
+        self.apply_fluid_density("density", rho)
+    }
+
+    /// Replace the fluid particles' pressures (wall and nozzle rows are ignored) through the
+    /// inverse equation of state: the density is set, and the pressure is the EOS's of it.
+    pub fn set_fluid_pressure(&mut self, pressure: &[f64]) -> Result<()> {
+        self.check_rows("pressure", pressure.len())?;
+        let rho = builder::densities_from_pressures("pressure", pressure, &self.model.eos)?;
+        self.apply_fluid_density("pressure", &rho)
+    }
+
+    /// Check the fluid rows of `rho` (errors name `field`), set them, re-evaluate.
+    fn apply_fluid_density(&mut self, field: &str, rho: &[f64]) -> Result<()> {
+        let kind = &self.particles.kind;
+        builder::check_densities(field, rho, &self.model.eos, self.scene.guards.density_band, |i| {
+            kind[i] == Kind::Fluid
+        })?;
         let p = &mut self.particles;
         for i in 0..p.len() {
             if p.kind[i] == Kind::Fluid {
@@ -595,24 +602,6 @@ impl<const D: usize> Simulation<D> {
             }
         }
         self.re_evaluate()
-    }
-
-    /// Replace the fluid particles' pressures (wall and nozzle rows are ignored) through the
-    /// inverse equation of state: the density is set, and the pressure is the EOS's of it.
-    pub fn set_fluid_pressure(&mut self, pressure: &[f64]) -> Result<()> {
-        self.check_rows("pressure", pressure.len())?;
-        let eos = self.model.eos;
-        if let Some(i) = pressure.iter().position(|q| !q.is_finite() || *q <= -eos.p0) {
-            return Err(Error::input(
-                "pressure",
-                format!("expected a finite pressure above -P0 = {:e} Pa, got {} in row {i}", -eos.p0, pressure[i]),
-            ));
-        }
-        let rho: Vec<f64> = pressure.iter().map(|&q| eos.density(q)).collect();
-        self.set_fluid_density(&rho).map_err(|e| match e {
-            Error::Input { message, .. } => Error::input("pressure", message),
-            e => e,
-        })
     }
 
     fn check_rows(&self, field: &str, n: usize) -> Result<()> {
