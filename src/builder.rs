@@ -292,6 +292,38 @@ pub fn build<const D: usize>(s: &Scene, eos: &Tait, more_fluid: bool) -> Result<
     Ok(p)
 }
 
+/// Walls beyond a symmetry plane are dropped (their mirror images stand in for them); fluid
+/// must lie strictly on the kept side. Run on every particle a simulation starts with.
+pub fn clip_to_symmetry<const D: usize>(s: &Scene, p: &mut Particles<D>) -> Result<()> {
+    let planes = crate::symmetry::Planes::<D>::from_scene(s);
+    if planes.is_empty() {
+        return Ok(());
+    }
+    let mut keep = vec![true; p.len()];
+    for i in 0..p.len() {
+        for (k, pl) in planes.planes.iter().enumerate() {
+            let d = planes.distance(k, &p.x[i]);
+            match p.kind[i] {
+                Kind::Wall if d < 0.0 => keep[i] = false,
+                Kind::Fluid if d <= 0.0 => {
+                    return Err(Error::input(
+                        format!("symmetry.{k}.position"),
+                        format!(
+                            "a fluid particle at {:?} lies on or beyond the plane at {} = {}; expected all fluid strictly on the domain's side of it",
+                            p.x[i].as_slice(),
+                            ["x", "y", "z"][pl.axis],
+                            pl.position
+                        ),
+                    ))
+                }
+                _ => {}
+            }
+        }
+    }
+    p.retain(&keep);
+    Ok(())
+}
+
 /// What a mesh's lattice points are for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MeshFill {

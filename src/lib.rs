@@ -27,6 +27,7 @@ mod shared;
 pub mod sim;
 pub mod sources;
 pub mod surface_tension;
+pub mod symmetry;
 pub mod terms;
 
 #[cfg(feature = "python")]

@@ -400,10 +400,14 @@ fn write_summary<const D: usize>(
             "direction": n.dir.iter().copied().collect::<Vec<f64>>(),
             "columns": n.columns.len(),
             "particle_mass": n.mass,
-            "mass_flux": n.mass_flux(),
+            "mass_flux": n.full_mass_flux,
+            "mass_flux_simulated": n.mass_flux(),
             "released": n.released,
         })).collect::<Vec<_>>(),
         "crossings_columns": CROSSING_COLUMNS,
+        // Mirror planes: frames hold the simulated part only; crossings.npy, the nozzles' mass
+        // flux and the diagnostics' sums are the full flow's.
+        "symmetry": s.symmetry,
         "gauge_samples": sim.gauges.n_samples(D),
     });
     let text = serde_json::to_string_pretty(&summary).map_err(|e| Error::io("summary.json", e))?;

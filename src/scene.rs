@@ -95,6 +95,68 @@ pub struct Scene {
     /// Gauges sampled on a fixed clock, `[[gauge]]` in TOML (see `gauges`).
     #[serde(default, rename = "gauge", skip_serializing_if = "Vec::is_empty")]
     pub gauges: Vec<GaugeSpec>,
+    /// Mirror planes on faces of the domain, `[[symmetry]]` in TOML (see `symmetry`); the
+    /// string form `symmetry = "yz"` is expanded by [`expand_symmetry_shortcut`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub symmetry: Vec<SymmetryPlane>,
+}
+
+/// A symmetry plane normal to `axis` ("x", "y" or "z") at `position`, which must be a face of
+/// the domain: the domain is the half that is simulated, the other half its mirror image.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SymmetryPlane {
+    pub axis: String,
+    pub position: f64,
+}
+
+impl SymmetryPlane {
+    /// 0, 1, 2 for "x", "y", "z".
+    pub fn axis_index(&self) -> Option<usize> {
+        match self.axis.as_str() {
+            "x" => Some(0),
+            "y" => Some(1),
+            "z" => Some(2),
+            _ => None,
+        }
+    }
+}
+
+/// `symmetry = "none" | "z" | "yz" | ...` (a string, as `--set symmetry=yz` gives): planes
+/// through the origin normal to each listed axis, keeping the positive side, so the domain's
+/// min on those axes becomes 0. Replaced in the tree by the `[[symmetry]]` tables it stands for.
+fn expand_symmetry_shortcut(tree: &mut toml::Value) -> Result<()> {
+    let Some(toml::Value::String(axes)) = tree.get("symmetry").cloned() else { return Ok(()) };
+    let table = tree.as_table_mut().expect("a scene is a table");
+    let expected = "expected \"none\" or the axes of planes through the origin, such as \"z\" or \"yz\"";
+    let mut planes = toml::value::Array::new();
+    if axes != "none" {
+        let mut seen = Vec::new();
+        for c in axes.chars() {
+            if !matches!(c, 'x' | 'y' | 'z') || seen.contains(&c) {
+                return Err(Error::input("symmetry", format!("{expected}, got `{}`", printable(&axes))));
+            }
+            seen.push(c);
+            let a = (c as u8 - b'x') as usize;
+            let min = table.get_mut("domain").and_then(|d| d.get_mut("min")).and_then(|m| m.as_array_mut());
+            match min.and_then(|m| m.get_mut(a)) {
+                Some(v) => {
+                    if v.as_float().or(v.as_integer().map(|i| i as f64)).is_some_and(|x| x < 0.0) {
+                        *v = toml::Value::Float(0.0);
+                    }
+                }
+                None => {
+                    return Err(Error::input("symmetry", format!("axis {c}: the scene's domain.min has no such axis")))
+                }
+            }
+            let mut plane = toml::value::Table::new();
+            plane.insert("axis".into(), toml::Value::String(c.to_string()));
+            plane.insert("position".into(), toml::Value::Float(0.0));
+            planes.push(toml::Value::Table(plane));
+        }
+    }
+    table.insert("symmetry".into(), toml::Value::Array(planes));
+    Ok(())
 }
 
 /// The most samples the gauges may take up to time.t_end (their rows are kept in memory).
@@ -752,6 +814,7 @@ pub const ALIASES: &[(&str, &str)] = &[
     ("xsph", "terms.xsph.enabled"),
     ("shifting", "terms.shifting.enabled"),
     ("jet_speed", "jet_speed"),
+    ("outflow_radius", "outflow.radius"),
 ];
 
 /// Name and one-line description of each built-in scene.
@@ -936,6 +999,7 @@ impl Scene {
         for (k, v) in overrides {
             apply_override(&mut value, k, v)?;
         }
+        expand_symmetry_shortcut(&mut value)?;
         let scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
             let mut field =
@@ -1237,12 +1301,16 @@ impl Scene {
                     return Err(Error::input(f("buffer_layers"), format!("expected 1 to 20, got {l}")));
                 }
             }
-            for a in 0..d {
-                if n.centre[a] < self.domain.min[a] || n.centre[a] > self.domain.max[a] {
-                    return Err(Error::input(f("centre"), "the nozzle lies outside the domain"));
+            // A nozzle beyond a symmetry plane is the mirror image of a kept one, and not built.
+            if self.beyond_symmetry(&n.centre).is_none() {
+                for a in 0..d {
+                    if n.centre[a] < self.domain.min[a] || n.centre[a] > self.domain.max[a] {
+                        return Err(Error::input(f("centre"), "the nozzle lies outside the domain"));
+                    }
                 }
             }
         }
+        self.validate_symmetry()?;
         if let Some(o) = &self.outflow {
             match o.shape {
                 OutflowShape::Sphere => {
@@ -1373,6 +1441,103 @@ impl Scene {
     }
 
     /// A block's shape against its dimension and box.
+    /// The first symmetry plane that `x` lies strictly beyond (on the side that is not simulated).
+    pub fn beyond_symmetry(&self, x: &[f64]) -> Option<usize> {
+        self.symmetry.iter().position(|p| {
+            let Some(a) = p.axis_index().filter(|&a| a < x.len() && a < self.domain.min.len()) else { return false };
+            let at_min = (p.position - self.domain.min[a]).abs() <= (p.position - self.domain.max[a]).abs();
+            let side = if at_min { x[a] - p.position } else { p.position - x[a] };
+            side < 0.0
+        })
+    }
+
+    /// Symmetry planes: a known axis, on a face of the domain, not periodic, one per axis; no
+    /// block reaching beyond one; a nozzle beyond one must be a kept nozzle's mirror image.
+    fn validate_symmetry(&self) -> Result<()> {
+        let d = self.dim;
+        let mut axes = Vec::new();
+        for (k, p) in self.symmetry.iter().enumerate() {
+            let f = |key: &str| format!("symmetry.{k}.{key}");
+            let letters = if d == 3 { "\"x\", \"y\" or \"z\"" } else { "\"x\" or \"y\"" };
+            let a = p
+                .axis_index()
+                .filter(|&a| a < d)
+                .ok_or_else(|| Error::input(f("axis"), format!("expected {letters}, got `{}`", printable(&p.axis))))?;
+            if self.periodic(a) {
+                return Err(Error::input(
+                    f("axis"),
+                    format!("axis {} is periodic; a symmetry plane needs an open axis", p.axis),
+                ));
+            }
+            if axes.contains(&a) {
+                return Err(Error::input(
+                    f("axis"),
+                    format!("a second plane on axis {}; expected at most one per axis", p.axis),
+                ));
+            }
+            axes.push(a);
+            let (lo, hi) = (self.domain.min[a], self.domain.max[a]);
+            let tol = 1e-9 * (hi - lo);
+            if !p.position.is_finite() || ((p.position - lo).abs() > tol && (p.position - hi).abs() > tol) {
+                return Err(Error::input(
+                    f("position"),
+                    format!(
+                        "expected a face of the domain on axis {} (domain.min = {lo} or domain.max = {hi}: the domain is the simulated half), got {}",
+                        p.axis, p.position
+                    ),
+                ));
+            }
+            for (i, b) in self.blocks.iter().enumerate().filter(|(_, b)| b.mesh.is_none() && b.min.len() == d) {
+                let (out_lo, out_hi) = (b.min[a] < lo - tol, b.max[a] > hi + tol);
+                if ((p.position - lo).abs() <= tol && out_lo) || ((p.position - hi).abs() <= tol && out_hi) {
+                    return Err(Error::input(
+                        f("position"),
+                        format!(
+                            "block {i} [{:?}, {:?}] reaches beyond the plane at {} = {}: its particles would straddle it; cut the block at the plane",
+                            b.min, b.max, p.axis, p.position
+                        ),
+                    ));
+                }
+            }
+        }
+        for (i, n) in self.nozzles.iter().enumerate() {
+            let Some(k) = self.beyond_symmetry(&n.centre) else { continue };
+            let a = self.symmetry[k].axis_index().unwrap_or(0);
+            let pos = self.symmetry[k].position;
+            let mirrored = |v: &[f64], point: bool| -> Vec<f64> {
+                let mut w = v.to_vec();
+                w[a] = if point { 2.0 * pos - w[a] } else { -w[a] };
+                w
+            };
+            let close = |u: &[f64], v: &[f64], scale: f64| u.iter().zip(v).all(|(x, y)| (x - y).abs() <= 1e-9 * scale);
+            let (c, dir) = (mirrored(&n.centre, true), mirrored(&n.direction, false));
+            let scale = (0..d).map(|b| self.domain.max[b] - self.domain.min[b]).fold(0.0, f64::max);
+            let twin = self.nozzles.iter().enumerate().any(|(j, m)| {
+                let dir_norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                j != i
+                    && close(&m.centre, &c, scale)
+                    && close(
+                        &m.direction.iter().map(|x| x / dir_norm(&m.direction)).collect::<Vec<_>>(),
+                        &dir.iter().map(|x| x / dir_norm(&dir)).collect::<Vec<_>>(),
+                        1.0,
+                    )
+                    && m.diameter == n.diameter
+                    && m.speed == n.speed
+                    && m.profile == n.profile
+            });
+            if !twin {
+                return Err(Error::input(
+                    format!("nozzle.{i}.centre"),
+                    format!(
+                        "the nozzle lies beyond the symmetry plane at {} = {pos} and is not the mirror image of another nozzle (same diameter, speed and profile, centre and direction mirrored); a scene with symmetry planes must be symmetric",
+                        self.symmetry[k].axis
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     fn validate_shape(&self, i: usize, b: &FluidBlock) -> Result<()> {
         let f = |k: &str| format!("block.{i}.{k}");
         let three =

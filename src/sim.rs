@@ -26,6 +26,7 @@ use crate::physics;
 use crate::scene::Scene;
 use crate::sources::{MassBalance, Sources};
 use crate::surface_tension;
+use crate::symmetry::{Ghosts, Planes};
 use crate::terms::{dispatch_terms, PairConstants, TermSet};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -58,6 +59,10 @@ pub struct Diagnostics {
     /// How close fluid particles have come to each other (`disorder.rs`).
     #[serde(flatten)]
     pub disorder: Disorder,
+    /// Copies of the simulated part that make the full flow (2^planes with symmetry planes,
+    /// else 1). The sums above (energy, momentum, masses and their particle counts) are the full
+    /// flow's; the particle counts n_fluid, n_wall, n_inlet are those simulated.
+    pub symmetry_copies: f64,
 }
 
 pub struct Simulation<const D: usize> {
@@ -72,22 +77,33 @@ pub struct Simulation<const D: usize> {
     pub sources: Sources<D>,
     /// Gauges and their samples so far.
     pub gauges: Gauges,
+    /// Symmetry planes, and the mirror images of the evaluation in progress.
+    pub planes: Planes<D>,
+    ghosts: Ghosts<D>,
     /// Probe radius of each particle before the drift (probe scenes only).
     r0: Vec<f64>,
     scratch: PermuteScratch<D>,
 }
 
 /// One rate evaluation with kernel `K` and the pair terms `T` (see [`dispatch_terms!`]).
-fn evaluate_with<K: Kernel, T: TermSet, const D: usize>(model: &Model, grid: &Grid<D>, p: &mut Particles<D>) {
+/// Mirror images (`ghosts`) copy their source's state after each pass that gathers it.
+fn evaluate_with<K: Kernel, T: TermSet, const D: usize>(
+    model: &Model,
+    grid: &Grid<D>,
+    p: &mut Particles<D>,
+    ghosts: &Ghosts<D>,
+) {
     let kernel = K::new(model.h, D);
     physics::count_fluid_before(p);
     physics::equation_of_state(model, p);
     if p.kind.contains(&Kind::Wall) {
         physics::wall_pass(model, kernel, grid, p);
+        ghosts.sync(&mut [&mut p.p, &mut p.rho_eval, &mut p.rho], &mut [&mut p.v_visc]);
     }
     physics::pressure_over_density2(p);
     physics::artificial_stress_factors(model, p);
     physics::shear_rate_pass(model, kernel, grid, p);
+    ghosts.sync(&mut [&mut p.eta], &mut []);
     let c = PairConstants::<D>::new(model);
     // The outputs are moved out for the pass so it can read the rest of `p` while writing them.
     let (mut a, mut drho) = (std::mem::take(&mut p.a), std::mem::take(&mut p.drho));
@@ -97,7 +113,7 @@ fn evaluate_with<K: Kernel, T: TermSet, const D: usize>(model: &Model, grid: &Gr
         physics::shifting_pass(s, kernel, grid, p, &mut a, &mut drho, &mut drift);
     }
     if let Some(st) = &model.surface_tension {
-        surface_tension::surface_tension_pass(st, kernel, model.h, grid, p, &mut a);
+        surface_tension::surface_tension_pass(st, kernel, model.h, grid, p, &mut a, ghosts);
     }
     (p.a, p.drho, p.drift) = (a, drho, drift);
 }
@@ -135,6 +151,7 @@ impl<const D: usize> Simulation<D> {
         if !added.is_empty() {
             added.append_to(&scene, &model.eos, &mut particles)?;
         }
+        builder::clip_to_symmetry(&scene, &mut particles)?;
         let sources = Sources::build(&scene, &mut particles)?;
         let mut sim = Self::assemble(scene, model, particles, sources);
         if !added.is_empty() {
@@ -167,6 +184,7 @@ impl<const D: usize> Simulation<D> {
         }
         let spec = GridSpec { support: 2.0 * model.h, periodic, lo, hi };
         let gauges = Gauges::new(&scene);
+        let planes = Planes::from_scene(&scene);
         Simulation {
             scene,
             model,
@@ -178,6 +196,8 @@ impl<const D: usize> Simulation<D> {
             n_steps: 0,
             sources,
             gauges,
+            ghosts: Ghosts::new(planes.clone()),
+            planes,
             r0: Vec::new(),
             scratch: PermuteScratch::default(),
         }
@@ -193,19 +213,33 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Rebuild the grid, reorder, and evaluate a, dρ/dt and the drift at (x, v_eval, ρ_eval).
+    /// With symmetry planes the grid is built with the mirror images, which are removed at the
+    /// end: the grid then no longer indexes the particles (see [`Simulation::grid_is_current`]).
     pub fn evaluate(&mut self) -> Result<()> {
-        self.grid.rebuild(&self.spec, &self.particles.x)?;
+        self.ghosts.append(&mut self.particles, self.spec.support);
+        if let Err(e) = self.grid.rebuild(&self.spec, &self.particles.x) {
+            self.ghosts.discard_unsorted(&mut self.particles);
+            return Err(e);
+        }
         self.particles.apply_permutation(&self.grid.perm, &mut self.scratch);
-        let p = &mut self.particles;
+        self.ghosts.locate(&self.grid.perm);
+        let (p, g) = (&mut self.particles, &self.ghosts);
         match self.model.kernel {
             KernelKind::Cubic => {
-                dispatch_terms!(CubicSpline, self.model, evaluate_with, &self.model, &self.grid, p)
+                dispatch_terms!(CubicSpline, self.model, evaluate_with, &self.model, &self.grid, p, g)
             }
             KernelKind::Wendland2 => {
-                dispatch_terms!(WendlandC2, self.model, evaluate_with, &self.model, &self.grid, p)
+                dispatch_terms!(WendlandC2, self.model, evaluate_with, &self.model, &self.grid, p, g)
             }
         }
+        self.ghosts.remove(&mut self.particles);
         Ok(())
+    }
+
+    /// Whether `grid` indexes the particles as they are (false with symmetry planes, whose
+    /// mirror images were in the grid).
+    pub fn grid_is_current(&self) -> bool {
+        self.planes.is_empty()
     }
 
     /// Δt = min(C_cfl h/(c_max + max|v|), C_f sqrt(h/max|a|), C_ν ρ0 h²/η_max), with the
@@ -284,6 +318,7 @@ impl<const D: usize> Simulation<D> {
             // Kick ½Δt, drift Δt (with XSPH and shifting), predict v and ρ at t + Δt; walls and
             // buffers move at their prescribed velocity.
             let p = &mut self.particles;
+            let planes = &self.planes;
             let (a, drho, drift, kind) = (&p.a, &p.drho, &p.drift, &p.kind);
             p.x.par_chunks_mut(CHUNK)
                 .zip(p.v.par_chunks_mut(CHUNK))
@@ -300,6 +335,7 @@ impl<const D: usize> Simulation<D> {
                             x[k] += (v[k] + drift[i]) * dt;
                             ve[k] = v[k] + a[i] * half;
                             rhoe[k] = rho[k] + drho[i] * half;
+                            planes.reflect(&mut x[k], &mut [&mut v[k], &mut ve[k]]);
                         } else {
                             x[k] += v[k] * dt;
                             ve[k] = v[k];
@@ -352,8 +388,13 @@ impl<const D: usize> Simulation<D> {
     /// guards.min_pair_fraction, when set: the fraction of fluid particles with a close neighbour.
     fn check_disorder(&self) -> Result<()> {
         let Some(limit) = self.scene.guards.min_pair_fraction else { return Ok(()) };
-        // Right after a step the simulation's grid is that of the current positions.
-        let d = disorder::measure(&self.particles.x, &self.particles.kind, &self.grid, self.scene.dx);
+        // Right after a step the simulation's grid is that of the current positions, unless
+        // mirror images were in it.
+        let d = if self.grid_is_current() {
+            disorder::measure(&self.particles.x, &self.particles.kind, &self.grid, self.scene.dx)
+        } else {
+            self.disorder()
+        };
         if d.close_pair_fraction <= limit {
             return Ok(());
         }
@@ -639,20 +680,36 @@ impl<const D: usize> Simulation<D> {
                 vmax = vmax.max(p.v[i].norm());
             }
         }
+        // The mirror images add their share; their momentum normal to a plane cancels.
+        let copies = self.planes.copies();
+        for pl in &self.planes.planes {
+            mom[pl.axis] = 0.0;
+        }
+        let mut balance = self.sources.balance.clone();
+        if copies > 1.0 {
+            let n = copies as u64;
+            balance.initial *= copies;
+            balance.mass_in *= copies;
+            balance.mass_out *= copies;
+            balance.particles_initial *= n;
+            balance.particles_in *= n;
+            balance.particles_out *= n;
+        }
         Diagnostics {
             time: self.time,
             n_steps: self.n_steps,
             dt: self.dt,
             n_fluid: nf,
             n_wall: p.len() - nf - ni,
-            kinetic_energy: ke,
-            momentum: mom.iter().copied().collect(),
+            kinetic_energy: ke * copies,
+            momentum: mom.iter().map(|m| m * copies).collect(),
             max_density_deviation: dev,
             max_speed: vmax,
             n_inlet: ni,
-            mass_held: held,
-            mass_balance: self.sources.balance.clone(),
+            mass_held: held * copies,
+            mass_balance: balance,
             disorder: self.disorder(),
+            symmetry_copies: copies,
         }
     }
 

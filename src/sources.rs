@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::math::Vector;
 use crate::particles::{Kind, Particles, POST_IMPINGEMENT};
 use crate::scene::{OutflowShape, Profile, Scene};
+use crate::symmetry::Planes;
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -30,10 +31,13 @@ pub struct Nozzle<const D: usize> {
     pub released: u64,
     /// Lattice spacing along the axis (dx).
     pub mass_spacing: f64,
+    /// The whole nozzle's mass flux, ρ0 V A: with symmetry planes `columns` holds only the
+    /// columns on the simulated side (none for a nozzle beyond a plane, a kept one's mirror).
+    pub full_mass_flux: f64,
 }
 
 impl<const D: usize> Nozzle<D> {
-    /// The mass flux it delivers by construction (kg/s, or kg/(s·m) in 2-D).
+    /// The mass flux its simulated columns deliver by construction (kg/s, or kg/(s·m) in 2-D).
     pub fn mass_flux(&self) -> f64 {
         self.columns.iter().map(|(_, v)| self.mass * v).sum::<f64>() / self.mass_spacing
     }
@@ -88,6 +92,8 @@ pub struct Sources<const D: usize> {
     pub balance: MassBalance,
     rho0: f64,
     keep: Vec<bool>,
+    /// Symmetry planes: each crossing is recorded with its mirror images, for the full flow.
+    planes: Planes<D>,
 }
 
 fn vec_of<const D: usize>(v: &[f64]) -> Vector<D> {
@@ -122,6 +128,7 @@ impl<const D: usize> Sources<D> {
     pub fn build(s: &Scene, particles: &mut Particles<D>) -> Result<Self> {
         let dx = s.dx;
         let rho0 = s.fluid.rho0;
+        let planes = Planes::<D>::from_scene(s);
         let mut nozzles = Vec::new();
         for (k, n) in s.nozzles.iter().enumerate() {
             // Scaled by its largest component first, so [1e300, 1e300] does not overflow.
@@ -181,8 +188,11 @@ impl<const D: usize> Sources<D> {
                 ));
             }
             let mass = rho0 * speed * area * dx / sum_v;
+            let full_mass_flux = mass * sum_v / dx;
             let layers = n.buffer_layers.unwrap_or_else(|| s.wall_layers() + 1);
             let centre = vec_of::<D>(&n.centre);
+            // Only the columns on the simulated side of every symmetry plane are built.
+            columns.retain(|(off, _)| (0..planes.planes.len()).all(|k| planes.distance(k, &(centre + off)) >= 0.0));
             for (off, v) in &columns {
                 for l in 0..layers {
                     let x = centre + off - dir * ((l as f64 + 0.5) * dx);
@@ -199,6 +209,7 @@ impl<const D: usize> Sources<D> {
                 columns,
                 released: 0,
                 mass_spacing: dx,
+                full_mass_flux,
             });
         }
         let outflow = s.outflow.as_ref().map(|o| match o.shape {
@@ -229,6 +240,7 @@ impl<const D: usize> Sources<D> {
             balance,
             rho0,
             keep: Vec::new(),
+            planes,
         })
     }
 
@@ -262,13 +274,16 @@ impl<const D: usize> Sources<D> {
         let r1 = r2.sqrt();
         for &radius in &self.probe_radii {
             if r0 < radius && r1 >= radius {
-                let mut x = [0.0; 3];
-                let mut v = [0.0; 3];
-                for a in 0..D {
-                    x[a] = p.x[i][a];
-                    v[a] = p.v[i][a];
+                for mask in 0..self.planes.copies() as u8 {
+                    let (xm, vm) = (self.planes.mirror_point(mask, &p.x[i]), self.planes.mirror_vector(mask, &p.v[i]));
+                    let mut x = [0.0; 3];
+                    let mut v = [0.0; 3];
+                    for a in 0..D {
+                        x[a] = xm[a];
+                        v[a] = vm[a];
+                    }
+                    self.crossings.push(Crossing { time, radius, x, v, mass: p.m[i], origin: p.origin[i] });
                 }
-                self.crossings.push(Crossing { time, radius, x, v, mass: p.m[i], origin: p.origin[i] });
             }
         }
     }

@@ -29,6 +29,7 @@ use crate::grid::{Grid, NeighbourCells};
 use crate::kernel::Kernel;
 use crate::math::Vector;
 use crate::particles::{Kind, Particles};
+use crate::symmetry::Ghosts;
 use rayon::prelude::*;
 
 /// Particles per rayon task.
@@ -88,6 +89,7 @@ pub fn surface_tension_pass<K: Kernel, const D: usize>(
     grid: &Grid<D>,
     p: &Particles<D>,
     a: &mut [Vector<D>],
+    ghosts: &Ghosts<D>,
 ) {
     let n = p.len();
     let mut normal = vec![Vector::<D>::zeros(); n];
@@ -107,6 +109,8 @@ pub fn surface_tension_pass<K: Kernel, const D: usize>(
             *ni = s;
         }
     });
+    // A mirror image's own support reaches past the ghost layer: it takes its source's normal.
+    ghosts.sync(&mut [], &mut [&mut normal]);
     // Outward unit normals (the colour gradient points into the liquid), zero where a
     // particle has none: once per particle, not once per pair.
     let threshold = NORMAL_THRESHOLD / h;

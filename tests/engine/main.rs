@@ -19,4 +19,5 @@ mod pairs;
 mod run;
 mod shifting;
 mod surface_tension;
+mod symmetry;
 mod walls;
