@@ -555,3 +555,60 @@ fn scene_names_are_plain_file_names() {
         );
     }
 }
+
+#[test]
+fn symmetry_plane_errors_are_named() {
+    let plane = |axis: &str, pos: &str| format!("[{{axis = \"{axis}\", position = {pos}}}]");
+    // Inside the domain, or outside it: not a face.
+    let (f, m) = override_err("dam-break-2d", "symmetry", &plane("x", "0.2"));
+    assert_eq!(f, "symmetry.0.position");
+    assert!(m.contains("face of the domain"), "{m}");
+    assert_eq!(override_err("dam-break-2d", "symmetry", &plane("x", "5.0")).0, "symmetry.0.position");
+    assert_eq!(override_err("dam-break-2d", "symmetry", &plane("x", "nan")).0, "symmetry.0.position");
+    // An axis the scene does not have, or a periodic one.
+    assert_eq!(override_err("dam-break-2d", "symmetry", &plane("z", "0.0")).0, "symmetry.0.axis");
+    assert_eq!(override_err("dam-break-2d", "symmetry", &plane("w", "0.0")).0, "symmetry.0.axis");
+    let (f, m) = override_err("poiseuille-2d", "symmetry", &plane("x", "0.0"));
+    assert_eq!(f, "symmetry.0.axis");
+    assert!(m.contains("periodic"), "{m}");
+    // Two planes on one axis.
+    let two = "[{axis = \"x\", position = -0.05}, {axis = \"x\", position = 0.634}]";
+    assert_eq!(override_err("dam-break-3d", "symmetry", two).0, "symmetry.1.axis");
+    // A block cut by the plane: its particles would straddle it.
+    let (f, m) = input_error(
+        Scene::load(
+            "dam-break-2d",
+            &[("domain.min".into(), "[0.05, -0.05]".into()), ("symmetry".into(), plane("x", "0.05"))],
+        ),
+        "block across the plane",
+    );
+    assert_eq!(f, "symmetry.0.position");
+    assert!(m.contains("straddle"), "{m}");
+    // The shortcut takes axis letters only.
+    assert_eq!(override_err("impinging-jets", "symmetry", "zz").0, "symmetry");
+    assert_eq!(override_err("impinging-jets", "symmetry", "q").0, "symmetry");
+    // A nozzle beyond the plane must be the mirror image of a kept one.
+    assert_eq!(
+        input_error(
+            Scene::load(
+                "impinging-jets",
+                &[("symmetry".into(), "y".into()), ("nozzle.1.diameter".into(), "0.0025".into())]
+            ),
+            "unmatched nozzle"
+        )
+        .0,
+        "nozzle.1.centre"
+    );
+    // Fluid from arrays beyond the plane.
+    let s = Scene::load(
+        "dam-break-2d",
+        &[("domain.min".into(), "[0.0, -0.05]".into()), ("symmetry".into(), plane("x", "0.0"))],
+    )
+    .unwrap();
+    let added = sphjet::builder::Added::<2> {
+        fluid_positions: vec![sphjet::math::Vector::<2>::new(-0.001, 0.5)],
+        ..Default::default()
+    };
+    let (f, _) = input_error(Simulation::<2>::with_particles(s, &added), "fluid beyond the plane");
+    assert!(f == "symmetry.0.position" || f.starts_with("fluid"), "{f}");
+}

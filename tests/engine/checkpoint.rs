@@ -257,3 +257,13 @@ fn a_particle_kind_outside_the_enum_is_refused() {
     assert!(e.starts_with("checkpoint: "), "{e}");
     assert!(e.contains("section `kind`: particle kind 7, expected 0 (fluid), 1 (wall) or 2 (nozzle buffer)"), "{e}");
 }
+
+#[test]
+fn impinging_jets_with_symmetry_planes_restart_is_bit_identical() {
+    // A quarter of the jets (planes y = 0 and z = 0): mirror images are rebuilt in every
+    // evaluation and are not part of the checkpoint.
+    let s = scene("impinging-jets", &[("dx", "0.0005"), ("t_end", "0.02"), ("symmetry", "yz")]);
+    assert_eq!(s.symmetry.len(), 2);
+    let crossings = restart_is_bit_identical::<3>(s, 300, 200, "jets-yz");
+    assert!(crossings > 0, "the test must cover probe crossings (got none)");
+}

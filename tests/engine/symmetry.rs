@@ -266,3 +266,27 @@ velocity = [-1.0, 0.0]
     println!("2-D collision, 300 steps: max |x_half - x_full| = {worst:.3e} dx");
     assert!(worst < 1e-9, "half and full runs differ by {worst:e} dx");
 }
+
+/// The mirror images are made and synced in particle order: a run with planes is
+/// bit-identical for any thread count.
+#[test]
+fn a_run_with_planes_is_bit_identical_for_1_and_3_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let s = Scene::load("impinging-jets", &[("dx".into(), "0.0005".into()), ("symmetry".into(), "yz".into())])
+                .unwrap();
+            let mut sim = Simulation::<3>::new(s).unwrap();
+            for _ in 0..150 {
+                sim.step().unwrap();
+            }
+            let p = &sim.particles;
+            let mut rows: Vec<(u64, Vec<u64>)> = (0..p.len())
+                .map(|i| (p.id[i], p.x[i].iter().chain(p.v[i].iter()).map(|c| c.to_bits()).collect()))
+                .collect();
+            rows.sort_unstable();
+            (sim.time.to_bits(), rows)
+        })
+    };
+    assert_eq!(run(1), run(3));
+}

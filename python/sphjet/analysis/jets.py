@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .._core import CROSSING_COLUMNS, POST_IMPINGEMENT
+from ..io import read_last_frame
 
 # CROSSING_COLUMNS: the columns of ``crossings.npy`` (one row per outward crossing of a probe
 # sphere); POST_IMPINGEMENT: the particle flag bit of fluid past the impingement point. Both
@@ -222,16 +223,13 @@ def breakup_distance(points, plane: Plane, dx, r_min, r_max, half_width=math.rad
 
 
 def load_run(out_dir):
-    """(summary dict, crossings array, last frame as a meshio.Mesh) of a run's output folder."""
-    import xml.etree.ElementTree as ET
-
-    import meshio
-
+    """(summary dict, crossings array, last frame as a meshio.Mesh) of a run's output folder.
+    Both are the full flow's for a run with symmetry planes (the engine records every crossing
+    with its mirror images; the frame is unfolded by :func:`sphjet.io.read_last_frame`)."""
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
     crossings = np.load(out_dir / "crossings.npy")
-    files = [ds.get("file") for ds in ET.parse(out_dir / "run.pvd").getroot().iter("DataSet")]
-    return summary, crossings, meshio.read(out_dir / files[-1])
+    return summary, crossings, read_last_frame(out_dir)
 
 
 def analyse(out_dir, diameter=None, half_angle=math.radians(30), window=None, radii_d=(3, 4, 5, 6, 8)):
