@@ -273,6 +273,12 @@ def write_report(res):
         e5 = at_radius(r, 5) or {}
         w(f"| {fmt(j.get('sheet_direction_deg'), '.2f')} | {fmt(j.get('momentum_direction_deg'), '.2f')} | {fmt(j.get('sheet_direction_error_deg'), '.2f')} | {fmt(e5.get('outflux_over_inflow'), '.3f')} |")
     w("")
+    # The symmetry-plane study (scripts/symmetry_study.py) has its own runs and results file.
+    sym = ROOT / "docs" / "jets" / "symmetry.json"
+    if sym.exists():
+        import symmetry_study
+
+        L += symmetry_study.render(json.loads(sym.read_text()))
     (ROOT / "docs" / "jets.md").write_text("\n".join(L) + "\n")
     print("wrote docs/jets.md")
 

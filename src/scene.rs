@@ -122,13 +122,17 @@ impl SymmetryPlane {
     }
 }
 
-/// `symmetry = "none" | "z" | "yz" | ...` (a string, as `--set symmetry=yz` gives): planes
-/// through the origin normal to each listed axis, keeping the positive side, so the domain's
-/// min on those axes becomes 0. Replaced in the tree by the `[[symmetry]]` tables it stands for.
+/// `symmetry = "none" | "z" | "yz" | ...` (a string, as `--set symmetry=yz` gives): one plane
+/// through the domain's centre normal to each listed axis, keeping the upper half: the domain's
+/// min on that axis becomes its centre, and box blocks across the centre are cut there (their
+/// lattice then starts at the plane, mirror-symmetric about it; it is the full block's lattice
+/// when the cut falls on one of its lines). Blocks of other shapes across the centre are left
+/// whole and refused as straddling. Replaced in the tree by the `[[symmetry]]` tables.
 fn expand_symmetry_shortcut(tree: &mut toml::Value) -> Result<()> {
     let Some(toml::Value::String(axes)) = tree.get("symmetry").cloned() else { return Ok(()) };
     let table = tree.as_table_mut().expect("a scene is a table");
-    let expected = "expected \"none\" or the axes of planes through the origin, such as \"z\" or \"yz\"";
+    let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64));
+    let expected = "expected \"none\" or the axes of planes through the domain's centre, such as \"z\" or \"yz\"";
     let mut planes = toml::value::Array::new();
     if axes != "none" {
         let mut seen = Vec::new();
@@ -138,20 +142,31 @@ fn expand_symmetry_shortcut(tree: &mut toml::Value) -> Result<()> {
             }
             seen.push(c);
             let a = (c as u8 - b'x') as usize;
-            let min = table.get_mut("domain").and_then(|d| d.get_mut("min")).and_then(|m| m.as_array_mut());
-            match min.and_then(|m| m.get_mut(a)) {
-                Some(v) => {
-                    if v.as_float().or(v.as_integer().map(|i| i as f64)).is_some_and(|x| x < 0.0) {
-                        *v = toml::Value::Float(0.0);
+            let corner = |t: &toml::value::Table, k: &str| {
+                t.get("domain").and_then(|d| d.get(k)).and_then(|m| m.get(a)).and_then(number)
+            };
+            let (Some(lo), Some(hi)) = (corner(table, "min"), corner(table, "max")) else {
+                return Err(Error::input("symmetry", format!("axis {c}: the scene's domain has no such axis")));
+            };
+            let centre = 0.5 * (lo + hi);
+            if let Some(m) = table.get_mut("domain").and_then(|d| d.get_mut("min")).and_then(|m| m.as_array_mut()) {
+                m[a] = toml::Value::Float(centre);
+            }
+            for b in table.get_mut("block").and_then(|b| b.as_array_mut()).into_iter().flatten() {
+                let is_box =
+                    b.get("shape").and_then(|s| s.as_str()).is_none_or(|s| s == "box") && b.get("mesh").is_none();
+                let spans = |k: &str| b.get(k).and_then(|m| m.get(a)).and_then(number);
+                if let (true, Some(bl), Some(bh)) = (is_box, spans("min"), spans("max")) {
+                    if bl < centre && bh > centre {
+                        if let Some(m) = b.get_mut("min").and_then(|m| m.as_array_mut()) {
+                            m[a] = toml::Value::Float(centre);
+                        }
                     }
-                }
-                None => {
-                    return Err(Error::input("symmetry", format!("axis {c}: the scene's domain.min has no such axis")))
                 }
             }
             let mut plane = toml::value::Table::new();
             plane.insert("axis".into(), toml::Value::String(c.to_string()));
-            plane.insert("position".into(), toml::Value::Float(0.0));
+            plane.insert("position".into(), toml::Value::Float(centre));
             planes.push(toml::Value::Table(plane));
         }
     }

@@ -39,7 +39,8 @@ pub struct Nozzle<const D: usize> {
 impl<const D: usize> Nozzle<D> {
     /// The mass flux its simulated columns deliver by construction (kg/s, or kg/(s·m) in 2-D).
     pub fn mass_flux(&self) -> f64 {
-        self.columns.iter().map(|(_, v)| self.mass * v).sum::<f64>() / self.mass_spacing
+        // From +0 (an empty iterator's sum is −0).
+        self.columns.iter().fold(0.0, |s, (_, v)| s + self.mass * v) / self.mass_spacing
     }
 }
 

@@ -18,6 +18,10 @@ fn key<const D: usize>(x: &sphjet::math::Vector<D>, dx: f64) -> [i64; D] {
 fn compare<const D: usize>(full: &str, part: &str, steps: usize, dx: f64) -> f64 {
     let full_scene = Scene::parse("full", full, &[]).expect("full scene");
     let part_scene = Scene::parse("part", part, &[]).expect("part scene");
+    compare_scenes::<D>(full_scene, part_scene, steps, dx)
+}
+
+fn compare_scenes<const D: usize>(full_scene: Scene, part_scene: Scene, steps: usize, dx: f64) -> f64 {
     let mut a = Simulation::<D>::new(full_scene).expect("build full");
     let mut b = Simulation::<D>::new(part_scene).expect("build part");
     let planes = b.planes.clone();
@@ -289,4 +293,20 @@ fn a_run_with_planes_is_bit_identical_for_1_and_3_threads() {
         })
     };
     assert_eq!(run(1), run(3));
+}
+
+/// The built-in 3-D dam break as its half across the tank's width (`--set symmetry=z`: the
+/// plane through the domain's centre, z = 0.073 m, with the block cut there).
+#[test]
+fn the_3d_dam_break_matches_its_half_across_the_width() {
+    let set = |extra: &[(&str, &str)]| -> Vec<(String, String)> {
+        [("dx", "0.0146")].iter().chain(extra).map(|(k, v)| (k.to_string(), v.to_string())).collect()
+    };
+    let full = Scene::load("dam-break-3d", &set(&[])).unwrap();
+    let half = Scene::load("dam-break-3d", &set(&[("symmetry", "z")])).unwrap();
+    assert_eq!(half.symmetry.len(), 1);
+    assert!((half.symmetry[0].position - 0.073).abs() < 1e-12 && (half.blocks[0].min[2] - 0.073).abs() < 1e-12);
+    let worst = compare_scenes::<3>(full, half, 200, 0.0146);
+    println!("3-D dam break, 200 steps: max |x_half - x_full| = {worst:.3e} dx");
+    assert!(worst < 1e-9, "half and full runs differ by {worst:e} dx");
 }

@@ -1,0 +1,206 @@
+"""Speed against error for the jets: full, z and yz domains, outflow at 30 d and 10 d, Δx = 0.3,
+0.2 and 0.15 mm (and 0.1 mm as a quarter), 4.7 m/s to 16 ms.
+
+    python3 scripts/symmetry_study.py [--quick] [--runs-dir DIR] [--reuse-only]
+
+Runs the built-in `impinging-jets` scene through `scripts/jets_report.py`'s runner (finished runs
+of the same command are reused), writes docs/jets/symmetry.json and the plot
+docs/jets/symmetry_speed_error.png, and regenerates docs/jets.md, whose section "Speed against
+error: symmetry planes and the outflow radius" is rendered from that file by :func:`render`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "scripts"))
+
+import jets_report as jr  # noqa: E402
+
+OUT_JSON = ROOT / "docs" / "jets" / "symmetry.json"
+PLOT = ROOT / "docs" / "jets" / "symmetry_speed_error.png"
+T_END = 0.016
+SPEED = 4.7
+# The smaller outflow: the largest probe radius (8 d = 16 mm) plus 2 d.
+SMALL_OUTFLOW = 0.02
+# (Δx, symmetry, outflow radius), cheapest first; Δx = 0.15 mm only where it is needed (the
+# full domain is the reference, 28 min on two cores).
+MATRIX = (
+    [(0.0003, s, r) for s in ("none", "z", "yz") for r in (0.06, SMALL_OUTFLOW)]
+    + [(0.0002, s, r) for s in ("none", "z", "yz") for r in (0.06, SMALL_OUTFLOW)]
+    + [(0.00015, "yz", SMALL_OUTFLOW), (0.00015, "none", 0.06), (0.00015, "yz", 0.06), (0.00015, "z", SMALL_OUTFLOW)]
+    + [(0.0001, "yz", SMALL_OUTFLOW)]
+)
+RADII_D = (3, 4, 5, 6, 8)
+
+
+def name_of(dx, sym, radius):
+    return f"sym_{sym}_R{radius * 1e3:g}mm_dx{dx * 1e3:g}mm"
+
+
+def measures(rec):
+    """Every jets diagnostic the comparison covers, as one flat dict (None where missing)."""
+    j = rec.get("jets", {})
+    m = {}
+    for rd in RADII_D:
+        m[f"hp_mean_dev_{rd}d"] = jr.hp_error(rec, rd)
+        e = jr.at_radius(rec, rd) or {}
+        m[f"outflux_over_inflow_{rd}d"] = e.get("outflux_over_inflow")
+    e5 = jr.at_radius(rec, 5) or {}
+    m["sheet_speed_over_V"] = j.get("sheet_speed_over_jet_speed")
+    m["spray_sheet_view_deg_5d"] = e5.get("spray", {}).get("sheet_view_deg")
+    m["spray_edge_view_deg_5d"] = e5.get("spray", {}).get("edge_view_deg")
+    m["normal_vs_y_deg"] = j.get("sheet_normal_angle_to_y_deg")
+    m["breakup_distance_mm"] = None if j.get("breakup_distance") is None else 1e3 * j["breakup_distance"]
+    return {k: (None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)) for k, v in m.items()}
+
+
+def compare(part, ref):
+    """Each measure's difference from the reference run: relative, except for the Hasson & Peck
+    deviations and the angles, which are compared absolutely (the issue: 2 % relative or 0.02
+    absolute on the deviations)."""
+    out = {}
+    for k, v in part.items():
+        r = ref.get(k)
+        if v is None or r is None:
+            out[k] = None
+        elif k.startswith("hp_mean_dev") or k.endswith("_deg") or k.endswith("deg_5d"):
+            out[k] = v - r
+        else:
+            out[k] = v / r - 1.0 if r else None
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="coarse and short: checks the script, not for the report")
+    ap.add_argument("--runs-dir", default=str(ROOT / "out" / "jets-report"))
+    ap.add_argument("--reuse-only", action="store_true")
+    ap.add_argument("--max-dx-index", type=int, default=None, help="stop after this many matrix entries")
+    args = ap.parse_args()
+    jr.REUSE_ONLY = args.reuse_only
+    runs_dir = Path(args.runs_dir)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    matrix = [(0.0006, s, r) for s in ("none", "yz") for r in (0.06, SMALL_OUTFLOW)] if args.quick else MATRIX
+    t_end = 0.004 if args.quick else T_END
+    runs = []
+    for dx, sym, radius in matrix[: args.max_dx_index]:
+        ov = {"dx": dx, "jet_speed": SPEED}
+        if sym != "none":
+            ov["symmetry"] = sym
+        if radius != 0.06:
+            ov["outflow_radius"] = radius
+        rec = jr.run(name_of(dx, sym, radius), runs_dir, ov, t_end, (0.6 * t_end, t_end))
+        rec.update({"dx": dx, "symmetry": sym, "outflow_radius": radius, "measures": measures(rec)})
+        runs.append(rec)
+    for rec in runs:
+        ref = next((r for r in runs if r["dx"] == rec["dx"] and r["symmetry"] == "none" and r["outflow_radius"] == 0.06), None)
+        rec["against_full"] = compare(rec["measures"], ref["measures"]) if ref and ref.get("jets") and rec.get("jets") else None
+        if ref and ref.get("n_steps") and rec.get("n_steps"):
+            rec["wall_over_full"] = rec["wall_seconds"] / ref["wall_seconds"] if ref["wall_seconds"] else None
+    res = {"runs": runs, "t_end": t_end, "speed": SPEED, "quick": args.quick, "machine": jr_machine()}
+    OUT_JSON.parent.mkdir(parents=True, exist_ok=True)
+    OUT_JSON.write_text(json.dumps(res, indent=1))
+    plot(res)
+    results = json.loads((ROOT / "docs" / "jets" / "results.json").read_text())
+    jr.write_report(results)
+
+
+def jr_machine():
+    import os
+    import platform
+
+    return {"cpus": os.cpu_count(), "platform": platform.platform()}
+
+
+def plot(res):
+    from sphjet.plots import _pyplot
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    marks = {"none": "o", "z": "s", "yz": "^"}
+    drawn = 0
+    colours = {0.0003: "tab:blue", 0.0002: "tab:orange", 0.00015: "tab:green", 0.0001: "tab:red"}
+    for rec in res["runs"]:
+        err = rec["measures"].get("hp_mean_dev_5d")
+        if rec.get("wall_seconds") is None or err is None:
+            continue
+        drawn += 1
+        filled = rec["outflow_radius"] == 0.06
+        ax.scatter(
+            rec["wall_seconds"],
+            err,
+            marker=marks[rec["symmetry"]],
+            s=55,
+            facecolors=colours.get(rec["dx"], "k") if filled else "none",
+            edgecolors=colours.get(rec["dx"], "k"),
+        )
+    for dx, c in colours.items():
+        ax.scatter([], [], color=c, label=f"Δx = {dx * 1e3:g} mm")
+    for s, mk in marks.items():
+        ax.scatter([], [], marker=mk, color="grey", label={"none": "full", "z": "z half", "yz": "yz quarter"}[s])
+    ax.scatter([], [], marker="o", facecolors="none", edgecolors="grey", label="outflow 10 d (open)")
+    if drawn:
+        ax.set_xscale("log")
+    ax.set_xlabel("wall time (s), 4.7 m/s to 16 ms")
+    ax.set_ylabel("mean |deviation| from Hasson & Peck at 5 d")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(PLOT, dpi=120)
+    plt.close(fig)
+
+
+def render(res) -> list[str]:
+    """The docs/jets.md section for docs/jets/symmetry.json."""
+    L = []
+    w = L.append
+    w("## Speed against error: symmetry planes and the outflow radius\n")
+    w(f"Generated by `python3 scripts/symmetry_study.py` (raw results in `docs/jets/symmetry.json`). All runs at {res['speed']} m/s "
+      f"to {res['t_end'] * 1e3:g} ms, the flux window the last 40 %. `symmetry=z` simulates the half above the jets' plane, "
+      "`symmetry=yz` also cuts at the plane between the jets (a quarter); `outflow_radius` removes fluid beyond that radius "
+      "(30 d = 60 mm is the paper's, 10 d = 20 mm is the largest probe radius plus 2 d). Differences are against the full "
+      "domain with the 30 d outflow at the same Δx: relative for fluxes, speeds and distances, absolute for the Hasson & Peck "
+      "deviations and the angles. The yz quarter forces the sheet to stay in the plane between the jets: antisymmetric "
+      "motion (flapping, an impact wave that is not mirror-symmetric) cannot develop.\n")
+    w("| Δx (mm) | domain | outflow | status | particles at end | steps | wall (s) | wall / full | HP dev. 3 d | 4 d | 5 d | 6 d | 8 d | outflux/inflow 5 d | sheet speed / V | spray, sheet view (°) | edge view (°) | breakup distance (mm) |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in res["runs"]:
+        m = r["measures"]
+        label = {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
+        w(
+            f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {r['status']} | {jr.fmt(r['n_particles_final'], 'd') if r['n_particles_final'] else 'n/a'} | {r['n_steps']} | "
+            f"{jr.fmt(r['wall_seconds'], '.0f')} | {jr.fmt(r.get('wall_over_full'), '.3f')} | "
+            + " | ".join(jr.fmt(m.get(f"hp_mean_dev_{rd}d"), ".3f") for rd in RADII_D)
+            + f" | {jr.fmt(m.get('outflux_over_inflow_5d'), '.3f')} | {jr.fmt(m.get('sheet_speed_over_V'), '.3f')} | {jr.fmt(m.get('spray_sheet_view_deg_5d'), '.1f')} | {jr.fmt(m.get('spray_edge_view_deg_5d'), '.1f')} | {jr.fmt(m.get('breakup_distance_mm'), '.1f')} |"
+        )
+    w("")
+    w("Largest difference from the full domain (30 d outflow, same Δx), over the flux and sheet measures (Hasson & Peck "
+      "deviations at 3-8 d, outflux/inflow at 3-8 d, sheet speed, spray angles at 5 d; the breakup distance apart, since the "
+      "10 d outflow cuts the sheet):\n")
+    w("| Δx (mm) | domain | outflow | largest HP deviation change (abs.) | largest outflux/inflow change (rel.) | sheet speed (rel.) | spray angles (abs., °) | breakup distance (rel.) |")
+    w("|---|---|---|---|---|---|---|---|")
+    for r in res["runs"]:
+        c = r.get("against_full")
+        if not c or (r["symmetry"] == "none" and r["outflow_radius"] == 0.06):
+            continue
+        hp = [c[f"hp_mean_dev_{rd}d"] for rd in RADII_D if c.get(f"hp_mean_dev_{rd}d") is not None]
+        fl = [c[f"outflux_over_inflow_{rd}d"] for rd in RADII_D if c.get(f"outflux_over_inflow_{rd}d") is not None]
+        ang = [c[k] for k in ("spray_sheet_view_deg_5d", "spray_edge_view_deg_5d") if c.get(k) is not None]
+        big = lambda xs: max(xs, key=abs) if xs else None  # noqa: E731
+        label = {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
+        w(f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {jr.fmt(big(hp), '+.3f')} | {jr.fmt(big(fl), '+.3f')} | "
+          f"{jr.fmt(c.get('sheet_speed_over_V'), '+.3f')} | {jr.fmt(big(ang), '+.1f')} | {jr.fmt(c.get('breakup_distance_mm'), '+.2f')} |")
+    w("")
+    w("![mean deviation from Hasson & Peck at 5 d against wall time](jets/symmetry_speed_error.png)\n")
+    return L
+
+
+if __name__ == "__main__":
+    main()
