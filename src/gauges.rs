@@ -15,6 +15,7 @@ use crate::math::Vector;
 use crate::model::Model;
 use crate::particles::{Kind, Particles};
 use crate::scene::{GaugeKind, GaugeSpec, Scene};
+use crate::symmetry::Planes;
 use rayon::prelude::*;
 
 /// A point gauge is dry (NaN) below this fraction of a full support, Σ V_j W_j, by default.
@@ -97,10 +98,18 @@ impl Gauges {
     }
 
     /// Every gauge's values on the current state, in column order (time excluded).
-    pub fn evaluate<const D: usize>(&self, model: &Model, periodic: &[Option<f64>; D], p: &Particles<D>) -> Vec<f64> {
+    /// With symmetry `planes`, the particles' mirror images count too.
+    pub fn evaluate<const D: usize>(
+        &self,
+        model: &Model,
+        periodic: &[Option<f64>; D],
+        planes: &Planes<D>,
+        p: &Particles<D>,
+    ) -> Vec<f64> {
+        let space = Space { periodic, planes };
         match model.kernel {
-            KernelKind::Cubic => self.evaluate_with(CubicSpline::new(model.h, D), model, periodic, p),
-            KernelKind::Wendland2 => self.evaluate_with(WendlandC2::new(model.h, D), model, periodic, p),
+            KernelKind::Cubic => self.evaluate_with(CubicSpline::new(model.h, D), model, &space, p),
+            KernelKind::Wendland2 => self.evaluate_with(WendlandC2::new(model.h, D), model, &space, p),
         }
     }
 
@@ -108,7 +117,7 @@ impl Gauges {
         &self,
         kernel: K,
         model: &Model,
-        periodic: &[Option<f64>; D],
+        space: &Space<D>,
         p: &Particles<D>,
     ) -> Vec<f64> {
         let mut out = Vec::new();
@@ -116,9 +125,9 @@ impl Gauges {
             let at = Vector::<D>::from_fn(|a, _| g.position[a]);
             match g.kind {
                 GaugeKind::Point => {
-                    point(kernel, model, periodic, p, &at, g.dry_fraction.unwrap_or(DRY_FRACTION), &mut out)
+                    point(kernel, model, space, p, &at, g.dry_fraction.unwrap_or(DRY_FRACTION), &mut out)
                 }
-                GaugeKind::Elevation => out.push(elevation(kernel, model, periodic, p, &at, self.up)),
+                GaugeKind::Elevation => out.push(elevation(kernel, model, space, p, &at, self.up)),
             }
         }
         out
@@ -139,37 +148,53 @@ pub fn quantities(kind: GaugeKind, dim: usize) -> Vec<&'static str> {
     }
 }
 
-/// x − y with the minimum image on periodic axes (their period given).
+/// The geometry gauges see: periodic axes (their period given) and symmetry planes.
+struct Space<'a, const D: usize> {
+    periodic: &'a [Option<f64>; D],
+    planes: &'a Planes<D>,
+}
+
+impl<const D: usize> Space<'_, D> {
+    /// Plane masks of a particle's images (0: the particle itself).
+    fn images(&self) -> std::ops::Range<u8> {
+        0..self.planes.copies() as u8
+    }
+}
+
+/// x − y with the minimum image on periodic axes.
 #[inline]
-fn separation<const D: usize>(x: &Vector<D>, y: &Vector<D>, periodic: &[Option<f64>; D]) -> Vector<D> {
+fn separation<const D: usize>(x: &Vector<D>, y: &Vector<D>, space: &Space<D>) -> Vector<D> {
     let mut d = x - y;
     for a in 0..D {
-        if let Some(len) = periodic[a] {
+        if let Some(len) = space.periodic[a] {
             d[a] -= len * (d[a] / len).round();
         }
     }
     d
 }
 
-/// The fluid particles within the support of `at`, as (id, index, V_j W_j), in id order.
+/// The fluid particles and their mirror images within the support of `at`, as (id, image mask,
+/// index, V_j W_j), in (id, mask) order.
 fn weights<K: Kernel, const D: usize>(
     kernel: K,
-    periodic: &[Option<f64>; D],
+    space: &Space<D>,
     p: &Particles<D>,
     at: &Vector<D>,
-) -> Vec<(u64, usize, f64)> {
+) -> Vec<(u64, u8, usize, f64)> {
     let support2 = kernel.support() * kernel.support();
-    let mut w: Vec<(u64, usize, f64)> = (0..p.len())
+    let mut w: Vec<(u64, u8, usize, f64)> = (0..p.len())
         .into_par_iter()
-        .filter_map(|j| {
-            if p.kind[j] != Kind::Fluid {
-                return None;
-            }
-            let r2 = separation(at, &p.x[j], periodic).norm_squared();
-            (r2 < support2).then(|| (p.id[j], j, p.m[j] / p.rho[j] * kernel.w(r2.sqrt())))
+        .flat_map_iter(|j| {
+            space.images().filter_map(move |m| {
+                if p.kind[j] != Kind::Fluid {
+                    return None;
+                }
+                let r2 = separation(at, &space.planes.mirror_point(m, &p.x[j]), space).norm_squared();
+                (r2 < support2).then(|| (p.id[j], m, j, p.m[j] / p.rho[j] * kernel.w(r2.sqrt())))
+            })
         })
         .collect();
-    w.sort_unstable_by_key(|c| c.0);
+    w.sort_unstable_by_key(|c| (c.0, c.1));
     w
 }
 
@@ -178,23 +203,23 @@ fn weights<K: Kernel, const D: usize>(
 fn point<K: Kernel, const D: usize>(
     kernel: K,
     model: &Model,
-    periodic: &[Option<f64>; D],
+    space: &Space<D>,
     p: &Particles<D>,
     at: &Vector<D>,
     dry: f64,
     out: &mut Vec<f64>,
 ) {
-    let w = weights(kernel, periodic, p, at);
-    let sum: f64 = w.iter().map(|c| c.2).sum();
+    let w = weights(kernel, space, p, at);
+    let sum: f64 = w.iter().map(|c| c.3).sum();
     if sum < dry {
         out.extend(std::iter::repeat_n(f64::NAN, 2 + D));
         return;
     }
-    let mean = |f: &dyn Fn(usize) -> f64| w.iter().map(|&(_, j, wj)| wj * f(j)).sum::<f64>() / sum;
-    out.push(mean(&|j| model.eos.pressure(p.rho[j])));
-    out.push(mean(&|j| p.rho[j]));
+    let mean = |f: &dyn Fn(u8, usize) -> f64| w.iter().map(|&(_, m, j, wj)| wj * f(m, j)).sum::<f64>() / sum;
+    out.push(mean(&|_, j| model.eos.pressure(p.rho[j])));
+    out.push(mean(&|_, j| p.rho[j]));
     for a in 0..D {
-        out.push(mean(&|j| p.v[j][a]));
+        out.push(mean(&|m, j| space.planes.mirror_vector(m, &p.v[j])[a]));
     }
 }
 
@@ -204,34 +229,38 @@ fn point<K: Kernel, const D: usize>(
 fn elevation<K: Kernel, const D: usize>(
     kernel: K,
     model: &Model,
-    periodic: &[Option<f64>; D],
+    space: &Space<D>,
     p: &Particles<D>,
     at: &Vector<D>,
     (up, sign): (usize, f64),
 ) -> f64 {
     let support = kernel.support();
-    // The particles within the support of the line: (id, height along up, squared distance across).
-    let mut near: Vec<(u64, f64, f64, f64)> = (0..p.len())
+    // The particles and images within the support of the line: (id, mask, height along up,
+    // squared distance across, volume).
+    let mut near: Vec<(u64, u8, f64, f64, f64)> = (0..p.len())
         .into_par_iter()
-        .filter_map(|j| {
-            if p.kind[j] != Kind::Fluid {
-                return None;
-            }
-            let mut d = separation(at, &p.x[j], periodic);
-            d[up] = 0.0;
-            let across2 = d.norm_squared();
-            (across2 < support * support).then(|| (p.id[j], sign * p.x[j][up], across2, p.m[j] / p.rho[j]))
+        .flat_map_iter(|j| {
+            space.images().filter_map(move |m| {
+                if p.kind[j] != Kind::Fluid {
+                    return None;
+                }
+                let xj = space.planes.mirror_point(m, &p.x[j]);
+                let mut d = separation(at, &xj, space);
+                d[up] = 0.0;
+                let across2 = d.norm_squared();
+                (across2 < support * support).then(|| (p.id[j], m, sign * xj[up], across2, p.m[j] / p.rho[j]))
+            })
         })
         .collect();
     if near.is_empty() {
         return f64::NAN;
     }
-    near.sort_unstable_by_key(|c| c.0);
+    near.sort_unstable_by_key(|c| (c.0, c.1));
     let fill = |u: f64| -> f64 {
-        near.iter().map(|&(_, uj, across2, vol)| vol * kernel.w((across2 + (u - uj) * (u - uj)).sqrt())).sum()
+        near.iter().map(|&(_, _, uj, across2, vol)| vol * kernel.w((across2 + (u - uj) * (u - uj)).sqrt())).sum()
     };
-    let lowest = near.iter().map(|c| c.1).fold(f64::INFINITY, f64::min) - support;
-    let mut above = near.iter().map(|c| c.1).fold(f64::NEG_INFINITY, f64::max) + support;
+    let lowest = near.iter().map(|c| c.2).fold(f64::INFINITY, f64::min) - support;
+    let mut above = near.iter().map(|c| c.2).fold(f64::NEG_INFINITY, f64::max) + support;
     let step = 0.25 * model.dx;
     let mut below = above - step;
     while fill(below) < SURFACE_FRACTION {

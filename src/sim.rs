@@ -382,7 +382,7 @@ impl<const D: usize> Simulation<D> {
     pub fn gauge_values(&self) -> Vec<f64> {
         let periodic: [Option<f64>; D] =
             std::array::from_fn(|a| self.spec.periodic[a].then(|| self.spec.hi[a] - self.spec.lo[a]));
-        self.gauges.evaluate(&self.model, &periodic, &self.particles)
+        self.gauges.evaluate(&self.model, &periodic, &self.planes, &self.particles)
     }
 
     /// guards.min_pair_fraction, when set: the fraction of fluid particles with a close neighbour.

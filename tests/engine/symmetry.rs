@@ -310,3 +310,26 @@ fn the_3d_dam_break_matches_its_half_across_the_width() {
     println!("3-D dam break, 200 steps: max |x_half - x_full| = {worst:.3e} dx");
     assert!(worst < 1e-9, "half and full runs differ by {worst:e} dx");
 }
+
+/// Gauges count the mirror images: a point gauge and an elevation gauge on the plane read in
+/// the half what they read in the full run.
+#[test]
+fn gauges_on_the_plane_read_as_in_the_full_run() {
+    let gauges = "[[gauge]]\nname = \"p\"\nkind = \"point\"\nposition = [0.0, 0.05]\n[[gauge]]\nname = \"h\"\nkind = \"elevation\"\nposition = [0.0, 0.1]\n[[gauge]]\nname = \"side\"\nkind = \"point\"\nposition = [0.08, 0.02]\n";
+    let build = |half: bool| {
+        let text = format!("{}\n{gauges}", column_2d(half));
+        Simulation::<2>::new(Scene::parse("g", &text, &[]).unwrap()).unwrap()
+    };
+    let (mut full, mut half) = (build(false), build(true));
+    for _ in 0..200 {
+        full.step().unwrap();
+        half.step().unwrap();
+    }
+    let (a, b) = (full.gauge_values(), half.gauge_values());
+    assert_eq!(a.len(), b.len());
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert!(x.is_finite(), "gauge column {k} is dry in the full run");
+        // Velocities across the plane are zero in both, to round-off.
+        assert!((x - y).abs() <= 1e-9 * x.abs().max(1e-3), "gauge column {k}: {x} in full, {y} in half");
+    }
+}
