@@ -24,7 +24,7 @@ def jets_full_and_quarter(tmp_path_factory):
     outs = {}
     for sym in ("none", "yz"):
         out = base / sym
-        sim = sphjet.Simulation("impinging-jets", dx=0.0005, t_end=0.006, symmetry=sym)
+        sim = sphjet.Simulation("impinging-jets", overrides={"dx": 0.0005, "t_end": 0.006, "symmetry": sym})
         sim.run(out=str(out))
         outs[sym] = out
     return outs
@@ -96,6 +96,6 @@ def test_unfold_frame_mirrors_points_and_vectors():
 
 def test_bad_symmetry_is_one_line_naming_the_key():
     with pytest.raises(ValueError, match=r"^symmetry: expected"):
-        sphjet.Simulation("impinging-jets", symmetry="w")
+        sphjet.Simulation("impinging-jets", overrides={"symmetry": "w"})
     with pytest.raises(ValueError, match=r"^symmetry\.0\.position: expected a face of the domain"):
-        sphjet.Simulation("dam-break-2d", symmetry=[{"axis": "x", "position": 0.3}])
+        sphjet.Simulation("dam-break-2d", overrides={"symmetry": [{"axis": "x", "position": 0.3}]})
