@@ -17,12 +17,10 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
-import jets_report as jr  # noqa: E402
+import jets_report as jr
 
 OUT_JSON = ROOT / "docs" / "jets" / "symmetry.json"
 PLOT = ROOT / "docs" / "jets" / "symmetry_speed_error.png"
@@ -35,8 +33,8 @@ SMALL_OUTFLOW = 0.02
 MATRIX = (
     [(0.0003, s, r) for s in ("none", "z", "yz") for r in (0.06, SMALL_OUTFLOW)]
     + [(0.0002, s, r) for s in ("none", "z", "yz") for r in (0.06, SMALL_OUTFLOW)]
-    + [(0.00015, "yz", SMALL_OUTFLOW), (0.00015, "none", 0.06), (0.00015, "yz", 0.06), (0.00015, "z", SMALL_OUTFLOW)]
-    + [(0.0001, "yz", SMALL_OUTFLOW)]
+    + [(0.00015, "yz", SMALL_OUTFLOW), (0.00015, "none", 0.06), (0.0001, "yz", SMALL_OUTFLOW)]
+    + [(0.00015, "yz", 0.06), (0.00015, "z", SMALL_OUTFLOW)]
 )
 RADII_D = (3, 4, 5, 6, 8)
 
@@ -71,7 +69,7 @@ def compare(part, ref):
         r = ref.get(k)
         if v is None or r is None:
             out[k] = None
-        elif k.startswith("hp_mean_dev") or k.endswith("_deg") or k.endswith("deg_5d"):
+        elif k.startswith("hp_mean_dev") or k.endswith(("_deg", "deg_5d")):
             out[k] = v - r
         else:
             out[k] = v / r - 1.0 if r else None
@@ -193,7 +191,7 @@ def render(res) -> list[str]:
         hp = [c[f"hp_mean_dev_{rd}d"] for rd in RADII_D if c.get(f"hp_mean_dev_{rd}d") is not None]
         fl = [c[f"outflux_over_inflow_{rd}d"] for rd in RADII_D if c.get(f"outflux_over_inflow_{rd}d") is not None]
         ang = [c[k] for k in ("spray_sheet_view_deg_5d", "spray_edge_view_deg_5d") if c.get(k) is not None]
-        big = lambda xs: max(xs, key=abs) if xs else None  # noqa: E731
+        big = lambda xs: max(xs, key=abs) if xs else None
         label = {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
         w(f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {jr.fmt(big(hp), '+.3f')} | {jr.fmt(big(fl), '+.3f')} | "
           f"{jr.fmt(c.get('sheet_speed_over_V'), '+.3f')} | {jr.fmt(big(ang), '+.1f')} | {jr.fmt(c.get('breakup_distance_mm'), '+.2f')} |")

@@ -6,7 +6,6 @@ import json
 import meshio
 import numpy as np
 import pytest
-
 import sphjet
 from sphjet.io import read_frames, symmetry_planes, unfold_frame
 
