@@ -1544,7 +1544,7 @@ impl Scene {
                 return Err(Error::input(
                     format!("nozzle.{i}.centre"),
                     format!(
-                        "the nozzle lies beyond the symmetry plane at {} = {pos} and is not the mirror image of another nozzle (same diameter, speed and profile, centre and direction mirrored); a scene with symmetry planes must be symmetric",
+                        "the nozzle lies beyond the symmetry plane at {} = {pos} and is not the mirror image of another nozzle (same diameter, speed and profile, centre and direction mirrored): a scene with symmetry planes must be symmetric about them (symmetry = \"none\" runs the whole domain)",
                         self.symmetry[k].axis
                     ),
                 ));

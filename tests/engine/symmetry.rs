@@ -18,10 +18,11 @@ fn key<const D: usize>(x: &sphjet::math::Vector<D>, dx: f64) -> [i64; D] {
 fn compare<const D: usize>(full: &str, part: &str, steps: usize, dx: f64) -> f64 {
     let full_scene = Scene::parse("full", full, &[]).expect("full scene");
     let part_scene = Scene::parse("part", part, &[]).expect("part scene");
-    compare_scenes::<D>(full_scene, part_scene, steps, dx)
+    compare_scenes::<D>(full_scene, part_scene, steps, dx, 0.05)
 }
 
-fn compare_scenes<const D: usize>(full_scene: Scene, part_scene: Scene, steps: usize, dx: f64) -> f64 {
+/// [`compare`] of two scenes; the full run must reach `min_speed` (m/s): it really moved.
+fn compare_scenes<const D: usize>(full_scene: Scene, part_scene: Scene, steps: usize, dx: f64, min_speed: f64) -> f64 {
     let mut a = Simulation::<D>::new(full_scene).expect("build full");
     let mut b = Simulation::<D>::new(part_scene).expect("build part");
     let planes = b.planes.clone();
@@ -76,7 +77,7 @@ fn compare_scenes<const D: usize>(full_scene: Scene, part_scene: Scene, steps: u
         assert!((db.momentum[axis] - da.momentum[axis]).abs() < 1e-9 * scale, "momentum axis {axis}");
     }
     // The runs really moved: the flow is not trivially at rest.
-    assert!(da.max_speed > 0.05, "max speed {}", da.max_speed);
+    assert!(da.max_speed > min_speed, "max speed {}", da.max_speed);
     worst
 }
 
@@ -306,7 +307,7 @@ fn the_3d_dam_break_matches_its_half_across_the_width() {
     let half = Scene::load("dam-break-3d", &set(&[("symmetry", "z")])).unwrap();
     assert_eq!(half.symmetry.len(), 1);
     assert!((half.symmetry[0].position - 0.073).abs() < 1e-12 && (half.blocks[0].min[2] - 0.073).abs() < 1e-12);
-    let worst = compare_scenes::<3>(full, half, 200, 0.0146);
+    let worst = compare_scenes::<3>(full, half, 200, 0.0146, 0.05);
     println!("3-D dam break, 200 steps: max |x_half - x_full| = {worst:.3e} dx");
     assert!(worst < 1e-9, "half and full runs differ by {worst:e} dx");
 }
@@ -332,4 +333,19 @@ fn gauges_on_the_plane_read_as_in_the_full_run() {
         // Velocities across the plane are zero in both, to round-off.
         assert!((x - y).abs() <= 1e-9 * x.abs().max(1e-3), "gauge column {k}: {x} in full, {y} in half");
     }
+}
+
+/// A periodic axis beside a plane: Poiseuille flow (periodic in x) as the half channel between
+/// one wall and the plane through the centre line (`--set symmetry=y`).
+#[test]
+fn poiseuille_flow_matches_its_half_channel() {
+    let set = |extra: &[(&str, &str)]| -> Vec<(String, String)> {
+        extra.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+    };
+    let full = Scene::load("poiseuille-2d", &set(&[])).unwrap();
+    let half = Scene::load("poiseuille-2d", &set(&[("symmetry", "y")])).unwrap();
+    assert!((half.symmetry[0].position - 5e-4).abs() < 1e-15);
+    let worst = compare_scenes::<2>(full, half, 500, 2.5e-5, 1e-6);
+    println!("Poiseuille, 500 steps: max |x_half - x_full| = {worst:.3e} dx");
+    assert!(worst < 1e-9, "half and full runs differ by {worst:e} dx");
 }

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from .._core import CROSSING_COLUMNS, POST_IMPINGEMENT
-from ..io import read_last_frame
 
 # CROSSING_COLUMNS: the columns of ``crossings.npy`` (one row per outward crossing of a probe
 # sphere); POST_IMPINGEMENT: the particle flag bit of fluid past the impingement point. Both
@@ -226,6 +225,8 @@ def load_run(out_dir):
     """(summary dict, crossings array, last frame as a meshio.Mesh) of a run's output folder.
     Both are the full flow's for a run with symmetry planes (the engine records every crossing
     with its mirror images; the frame is unfolded by :func:`sphjet.io.read_last_frame`)."""
+    from ..io import read_last_frame
+
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
     crossings = np.load(out_dir / "crossings.npy")
