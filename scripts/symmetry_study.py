@@ -37,6 +37,20 @@ MATRIX = (
     + [(0.00015, "yz", 0.06), (0.00015, "z", SMALL_OUTFLOW)]
 )
 RADII_D = (3, 4, 5, 6, 8)
+# The noise floor: the full domain again with the jet speed changed by 2e-8 (relative), a
+# round-off-sized perturbation that the flow amplifies; its differences from the unperturbed
+# run are what any change of the summation order does (run with one thread beside the study,
+# so its wall time is not comparable).
+CONTROL = (0.0002, 4.7000001)
+
+
+# The runs whose views go into the docs (the runner copies every run's; the rest are removed).
+PICTURES = {(0.00015, "none", 0.06), (0.00015, "yz", SMALL_OUTFLOW), (0.0001, "yz", SMALL_OUTFLOW)}
+
+
+def keep_picture(rec, keep):
+    if not keep and rec.get("picture"):
+        (ROOT / "docs" / rec.pop("picture")).unlink(missing_ok=True)
 
 
 def name_of(dx, sym, radius):
@@ -96,13 +110,22 @@ def main():
         if radius != 0.06:
             ov["outflow_radius"] = radius
         rec = jr.run(name_of(dx, sym, radius), runs_dir, ov, t_end, (0.6 * t_end, t_end))
+        keep_picture(rec, (dx, sym, radius) in PICTURES)
         rec.update({"dx": dx, "symmetry": sym, "outflow_radius": radius, "measures": measures(rec)})
         runs.append(rec)
+    if not args.quick:
+        dx, v = CONTROL
+        rec = jr.run(f"control_perturbed_dx{dx * 1e3:g}mm", runs_dir, {"dx": dx, "jet_speed": v}, t_end, (0.6 * t_end, t_end))
+        keep_picture(rec, False)
+        rec.update({"dx": dx, "symmetry": "none", "outflow_radius": 0.06, "control": True, "measures": measures(rec)})
+        runs.append(rec)
     for rec in runs:
-        ref = next((r for r in runs if r["dx"] == rec["dx"] and r["symmetry"] == "none" and r["outflow_radius"] == 0.06), None)
+        ref = next((r for r in runs if r["dx"] == rec["dx"] and r["symmetry"] == "none" and r["outflow_radius"] == 0.06 and not r.get("control")), None)
         rec["against_full"] = compare(rec["measures"], ref["measures"]) if ref and ref.get("jets") and rec.get("jets") else None
-        if ref and ref.get("n_steps") and rec.get("n_steps"):
+        if ref and ref.get("n_steps") and rec.get("n_steps") and not rec.get("control"):
             rec["wall_over_full"] = rec["wall_seconds"] / ref["wall_seconds"] if ref["wall_seconds"] else None
+            # Work: final particle count × steps (a proxy for Σ particles per step).
+            rec["particle_steps_over_full"] = (rec["n_particles_final"] * rec["n_steps"]) / (ref["n_particles_final"] * ref["n_steps"])
     res = {"runs": runs, "t_end": t_end, "speed": SPEED, "quick": args.quick, "machine": jr_machine()}
     OUT_JSON.parent.mkdir(parents=True, exist_ok=True)
     OUT_JSON.write_text(json.dumps(res, indent=1))
@@ -167,14 +190,14 @@ def render(res) -> list[str]:
       "domain with the 30 d outflow at the same Δx: relative for fluxes, speeds and distances, absolute for the Hasson & Peck "
       "deviations and the angles. The yz quarter forces the sheet to stay in the plane between the jets: antisymmetric "
       "motion (flapping, an impact wave that is not mirror-symmetric) cannot develop.\n")
-    w("| Δx (mm) | domain | outflow | status | particles at end | steps | wall (s) | wall / full | HP dev. 3 d | 4 d | 5 d | 6 d | 8 d | outflux/inflow 5 d | sheet speed / V | spray, sheet view (°) | edge view (°) | breakup distance (mm) |")
-    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    w("| Δx (mm) | domain | outflow | status | particles at end | steps | wall (s) | wall / full | particle-steps / full | HP dev. 3 d | 4 d | 5 d | 6 d | 8 d | outflux/inflow 5 d | sheet speed / V | spray, sheet view (°) | edge view (°) | breakup distance (mm) |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in res["runs"]:
         m = r["measures"]
-        label = {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
+        label = "full, V + 2e-8 V (control)" if r.get("control") else {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
         w(
             f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {r['status']} | {jr.fmt(r['n_particles_final'], 'd') if r['n_particles_final'] else 'n/a'} | {r['n_steps']} | "
-            f"{jr.fmt(r['wall_seconds'], '.0f')} | {jr.fmt(r.get('wall_over_full'), '.3f')} | "
+            f"{jr.fmt(r['wall_seconds'], '.0f')} | {jr.fmt(r.get('wall_over_full'), '.3f')} | {jr.fmt(r.get('particle_steps_over_full'), '.3f')} | "
             + " | ".join(jr.fmt(m.get(f"hp_mean_dev_{rd}d"), ".3f") for rd in RADII_D)
             + f" | {jr.fmt(m.get('outflux_over_inflow_5d'), '.3f')} | {jr.fmt(m.get('sheet_speed_over_V'), '.3f')} | {jr.fmt(m.get('spray_sheet_view_deg_5d'), '.1f')} | {jr.fmt(m.get('spray_edge_view_deg_5d'), '.1f')} | {jr.fmt(m.get('breakup_distance_mm'), '.1f')} |"
         )
@@ -186,17 +209,21 @@ def render(res) -> list[str]:
     w("|---|---|---|---|---|---|---|---|")
     for r in res["runs"]:
         c = r.get("against_full")
-        if not c or (r["symmetry"] == "none" and r["outflow_radius"] == 0.06):
+        if not c or (r["symmetry"] == "none" and r["outflow_radius"] == 0.06 and not r.get("control")):
             continue
         hp = [c[f"hp_mean_dev_{rd}d"] for rd in RADII_D if c.get(f"hp_mean_dev_{rd}d") is not None]
         fl = [c[f"outflux_over_inflow_{rd}d"] for rd in RADII_D if c.get(f"outflux_over_inflow_{rd}d") is not None]
         ang = [c[k] for k in ("spray_sheet_view_deg_5d", "spray_edge_view_deg_5d") if c.get(k) is not None]
         big = lambda xs: max(xs, key=abs) if xs else None
-        label = {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
+        label = "full, V + 2e-8 V (control)" if r.get("control") else {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
         w(f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {jr.fmt(big(hp), '+.3f')} | {jr.fmt(big(fl), '+.3f')} | "
           f"{jr.fmt(c.get('sheet_speed_over_V'), '+.3f')} | {jr.fmt(big(ang), '+.1f')} | {jr.fmt(c.get('breakup_distance_mm'), '+.2f')} |")
     w("")
     w("![mean deviation from Hasson & Peck at 5 d against wall time](jets/symmetry_speed_error.png)\n")
+    for r in res["runs"]:
+        if r.get("picture"):
+            label = {"none": "full domain", "z": "z half", "yz": "yz quarter, unfolded"}[r["symmetry"]]
+            w(f"![Δx = {r['dx'] * 1e3:g} mm, {label}, outflow {r['outflow_radius'] / 0.002:g} d]({r['picture']})\n")
     return L
 
 
