@@ -13,7 +13,7 @@
 use crate::grid::{Grid, NeighbourCells};
 use crate::kernel::Kernel;
 use crate::math::Vector;
-use crate::particles::{Kind, Particles};
+use crate::particles::{Kind, Particles, GHOST};
 use crate::shared::SharedMut;
 use crate::terms::{self, add_pair_terms, Pair, PairConstants, PairInputs, Rates, TermSet};
 use rayon::prelude::*;
@@ -49,11 +49,43 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
                 // and nothing reads the outputs meanwhile.
                 // The loop is compiled apart for fluid and for other i, so that the common fluid
                 // case carries no test of i's kind per pair.
+                // A mirror image pairs only with real particles: the terms between two images
+                // would go to images alone, whose rates are discarded.
                 unsafe {
-                    if p.kind[i] == Kind::Fluid {
-                        particle_pairs::<K, T, D, true>(c, kernel, grid, p, i, fluid_before, &mut cells, &out)
-                    } else {
-                        particle_pairs::<K, T, D, false>(c, kernel, grid, p, i, fluid_before, &mut cells, &out)
+                    match (p.kind[i] == Kind::Fluid, p.flags[i] & GHOST != 0) {
+                        (true, false) => particle_pairs::<K, T, D, true, false>(
+                            c,
+                            kernel,
+                            grid,
+                            p,
+                            i,
+                            fluid_before,
+                            &mut cells,
+                            &out,
+                        ),
+                        (false, false) => particle_pairs::<K, T, D, false, false>(
+                            c,
+                            kernel,
+                            grid,
+                            p,
+                            i,
+                            fluid_before,
+                            &mut cells,
+                            &out,
+                        ),
+                        (true, true) => {
+                            particle_pairs::<K, T, D, true, true>(c, kernel, grid, p, i, fluid_before, &mut cells, &out)
+                        }
+                        (false, true) => particle_pairs::<K, T, D, false, true>(
+                            c,
+                            kernel,
+                            grid,
+                            p,
+                            i,
+                            fluid_before,
+                            &mut cells,
+                            &out,
+                        ),
                     }
                 }
             }
@@ -91,13 +123,14 @@ impl<const D: usize> Outputs<D> {
 }
 
 /// The pairs (i, j > i): i's terms summed here and added once, j's added pair by pair.
-/// `FLUID_I` is whether i is fluid.
+/// `FLUID_I` is whether i is fluid, `GHOST_I` whether it is a mirror image (which pairs with
+/// real particles only).
 ///
 /// # Safety
 /// No other thread writes or reads the outputs of i or of any neighbour j > i meanwhile.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: bool>(
+unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: bool, const GHOST_I: bool>(
     c: &PairConstants<D>,
     kernel: K,
     grid: &Grid<D>,
@@ -112,6 +145,9 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: b
     let mut acc_i = Rates::default();
     let keep = |a: u32, b: u32| FLUID_I || fluid_before[b as usize] > fluid_before[a as usize];
     grid.for_each_neighbor_above(&p.x, i, cells, keep, |j, xij, r2| {
+        if GHOST_I && p.flags[j] & GHOST != 0 {
+            return;
+        }
         // j's kind is tested once and each case compiled apart (as i's is), so the terms see
         // it as a constant: the fluid-fluid pair carries no wall clamp or kind test.
         // SAFETY: the caller's contract, passed on.

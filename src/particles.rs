@@ -40,6 +40,9 @@ impl Kind {
 
 /// `flags` bit: the particle has passed through the impingement region (see `Probes`).
 pub const POST_IMPINGEMENT: u8 = 1;
+/// `flags` bit: a mirror image of a symmetry plane (`symmetry`), which exists only inside a
+/// rate evaluation; passes skip computing what such a particle copies from its source.
+pub const GHOST: u8 = 2;
 
 #[derive(Clone, Debug, Default)]
 pub struct Particles<const D: usize> {

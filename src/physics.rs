@@ -17,7 +17,7 @@ use crate::grid::{Grid, NeighbourCells};
 use crate::kernel::Kernel;
 use crate::math::Vector;
 use crate::model::{Model, Shifting, Viscosity};
-use crate::particles::{Kind, Particles};
+use crate::particles::{Kind, Particles, GHOST};
 use crate::shared::SharedMut;
 use crate::terms::{self, add_pair_terms, Pair, PairConstants, PairInputs, Rates, TermSet};
 use rayon::prelude::*;
@@ -79,9 +79,10 @@ pub fn wall_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid: &Gri
     // buffer); they read only fluid entries, so no entry is both read and written.
     let (pp, rho_eval) = (SharedMut::new(&mut p.p), SharedMut::new(&mut p.rho_eval));
     let (rho, v_visc) = (SharedMut::new(&mut p.rho), SharedMut::new(&mut p.v_visc));
-    let (x, v, v_eval, kind) = (&p.x, &p.v, &p.v_eval, &p.kind);
+    let (x, v, v_eval, kind, p_flags) = (&p.x, &p.v, &p.v_eval, &p.kind, &p.flags);
     (0..kind.len()).into_par_iter().with_min_len(CHUNK).for_each_init(NeighbourCells::default, |cells, w| {
-        if kind[w] != Kind::Wall {
+        // A mirror image copies its source's state afterwards (`symmetry`).
+        if kind[w] != Kind::Wall || p_flags[w] & GHOST != 0 {
             return;
         }
         let (mut sw, mut spw, mut svw) = (0.0, 0.0, Vector::<D>::zeros());
@@ -133,7 +134,7 @@ pub fn shear_rate_pass<K: Kernel, const D: usize>(model: &Model, kernel: K, grid
                 let mut cells = NeighbourCells::default();
                 for (o, e) in out.iter_mut().enumerate() {
                     let i = c * CHUNK + o;
-                    if pr.kind[i] != Kind::Fluid {
+                    if pr.kind[i] != Kind::Fluid || pr.flags[i] & GHOST != 0 {
                         *e = max;
                         continue;
                     }
@@ -231,7 +232,7 @@ pub fn shifting_pass<K: Kernel, const D: usize>(
             let mut cells = NeighbourCells::default();
             for o in 0..a.len() {
                 let i = chunk * CHUNK + o;
-                if p.kind[i] != Kind::Fluid {
+                if p.kind[i] != Kind::Fluid || p.flags[i] & GHOST != 0 {
                     continue;
                 }
                 let (vi, rho_i) = (p.v_eval[i], p.rho_eval[i]);

@@ -28,7 +28,7 @@
 use crate::grid::{Grid, NeighbourCells};
 use crate::kernel::Kernel;
 use crate::math::Vector;
-use crate::particles::{Kind, Particles};
+use crate::particles::{Kind, Particles, GHOST};
 use crate::symmetry::Ghosts;
 use rayon::prelude::*;
 
@@ -97,7 +97,8 @@ pub fn surface_tension_pass<K: Kernel, const D: usize>(
         let mut cells = NeighbourCells::default();
         for (o, ni) in out.iter_mut().enumerate() {
             let i = chunk * CHUNK + o;
-            if p.kind[i] != Kind::Fluid {
+            // A mirror image takes its source's normal (below).
+            if p.kind[i] != Kind::Fluid || p.flags[i] & GHOST != 0 {
                 continue;
             }
             let mut s = Vector::<D>::zeros();
@@ -124,6 +125,9 @@ pub fn surface_tension_pass<K: Kernel, const D: usize>(
         .collect();
     a.par_iter_mut().enumerate().with_min_len(CHUNK).for_each_init(NeighbourCells::default, |cells, (i, ai)| {
         let Some(out_i) = unit[i] else { return };
+        if p.flags[i] & GHOST != 0 {
+            return;
+        }
         let ni = normal[i];
         let mut g = nalgebra::SMatrix::<f64, D, D>::zeros();
         let mut m = nalgebra::SMatrix::<f64, D, D>::zeros();

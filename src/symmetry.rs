@@ -15,7 +15,7 @@
 //! its twin of the full flow crosses the other way.
 
 use crate::math::Vector;
-use crate::particles::Particles;
+use crate::particles::{Particles, GHOST};
 use crate::scene::Scene;
 
 /// One plane: normal to `axis` at `position`; the kept side is where `sign·(x − position) > 0`.
@@ -166,7 +166,7 @@ impl<const D: usize> Ghosts<D> {
             p.v_eval[g] = self.planes.mirror_vector(mask, &p.v_eval[s]);
             p.rho_eval[g] = p.rho_eval[s];
             p.id[g] = p.id[s];
-            p.flags[g] = p.flags[s];
+            p.flags[g] = p.flags[s] | GHOST;
         }
         // Ghosts are not particles of the run: the ids of real particles stay as without them.
         p.next_id = next_id;
