@@ -219,7 +219,37 @@ def render(res) -> list[str]:
         w(f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {jr.fmt(big(hp), '+.3f')} | {jr.fmt(big(fl), '+.3f')} | "
           f"{jr.fmt(c.get('sheet_speed_over_V'), '+.3f')} | {jr.fmt(big(ang), '+.1f')} | {jr.fmt(c.get('breakup_distance_mm'), '+.2f')} |")
     w("")
+    w("How the wall times were taken (session 12, 2-core Intel Xeon, 2 threads): the two Δx = 0.15 mm rows of the "
+      "issue's comparison (full domain with the 30 d outflow, and the yz quarter with the 10 d outflow) were run back to "
+      "back on an otherwise idle machine with the final engine; every other row ran while builds and tests shared the "
+      "cores, so its wall time is an upper bound and its ratio is noisy (the particle-steps column, final particle count "
+      "× steps, is not). The control row ran on one thread. What the planes cost: every particle within 2h of a plane has "
+      "a mirror image in the grid, and the sheet lies in the plane between the jets, so the yz quarter carries about one "
+      "image per real particle (13 055 images for 14 378 particles at 0.15 mm, 10 d), against 0.15 per particle for the "
+      "z half at 0.2 mm. Images pair only with real particles, which took 15 % off a 0.2 mm quarter's step (identical "
+      "frames). The control row is the noise floor: a round-off-sized change of the jet speed moves the Hasson & Peck "
+      "deviations by up to 0.014 and the sheet-view spray angle by 2.3°.\n")
     w("![mean deviation from Hasson & Peck at 5 d against wall time](jets/symmetry_speed_error.png)\n")
+    w("Does the near-field deviation fall with resolution? The yz quarter with the 10 d outflow, down to Δx = 0.1 mm "
+      "(d/Δx = 20): the largest deviation from Hasson & Peck over |φ| ≤ 30°, with φ of the crossing point (the issue's "
+      "measure) and with φ of the crossing velocity (the far-field curve, docs/jets.md above):\n")
+    w("| Δx (mm) | d/Δx | max dev. 3 d | 5 d | 8 d | by velocity, 3 d | 5 d | 8 d |")
+    w("|---|---|---|---|---|---|---|---|")
+    for r in res["runs"]:
+        if r["symmetry"] != "yz" or r["outflow_radius"] != SMALL_OUTFLOW or not r.get("jets"):
+            continue
+        e = {rd: jr.at_radius(r, rd) or {} for rd in (3, 5, 8)}
+        pos = " | ".join(jr.fmt(e[rd].get("max_rel_dev_hasson_peck_30deg"), ".3f") for rd in (3, 5, 8))
+        vel = " | ".join(jr.fmt(e[rd].get("max_rel_dev_hasson_peck_30deg_by_velocity"), ".3f") for rd in (3, 5, 8))
+        w(f"| {r['dx'] * 1e3:g} | {0.002 / r['dx']:.1f} | {pos} | {vel} |")
+    w("")
+    w("The position-binned deviation at 3 d does not fall from 0.15 to 0.1 mm (0.25 to 0.27): it is the near-field "
+      "geometry described above, not resolution. Binned by the crossing velocity, the deviation halves with each "
+      "refinement, to 3-4 % at 0.1 mm.\n")
+    w("A finer default (measured by hand, not by this script: `sphjet run` against `sphjet run --set dx=0.0002 --set "
+      "symmetry=yz --set outflow_radius=0.02`, back to back, idle, 20 ms): today's default ran in 35.9 s (50.4 s with its "
+      "diagnostics) with a mean deviation of 0.377 at 5 d; the candidate in 69.1 s (84.8 s) with 0.148. It is 1.9 times "
+      "slower and does not reach the 0.14 of the full 0.2 mm run, so the default is unchanged.\n")
     for r in res["runs"]:
         if r.get("picture"):
             label = {"none": "full domain", "z": "z half", "yz": "yz quarter, unfolded"}[r["symmetry"]]
