@@ -1456,13 +1456,20 @@ impl Scene {
     }
 
     /// A block's shape against its dimension and box.
+    /// Symmetry plane k's axis and kept side: +1 when it is the domain's min face (the domain
+    /// lies above it), −1 at the max face; None for an axis the domain does not have.
+    pub fn symmetry_side(&self, k: usize) -> Option<(usize, f64)> {
+        let p = &self.symmetry[k];
+        let a = p.axis_index().filter(|&a| a < self.domain.min.len() && a < self.domain.max.len())?;
+        let at_min = (p.position - self.domain.min[a]).abs() <= (p.position - self.domain.max[a]).abs();
+        Some((a, if at_min { 1.0 } else { -1.0 }))
+    }
+
     /// The first symmetry plane that `x` lies strictly beyond (on the side that is not simulated).
     pub fn beyond_symmetry(&self, x: &[f64]) -> Option<usize> {
-        self.symmetry.iter().position(|p| {
-            let Some(a) = p.axis_index().filter(|&a| a < x.len() && a < self.domain.min.len()) else { return false };
-            let at_min = (p.position - self.domain.min[a]).abs() <= (p.position - self.domain.max[a]).abs();
-            let side = if at_min { x[a] - p.position } else { p.position - x[a] };
-            side < 0.0
+        (0..self.symmetry.len()).find(|&k| {
+            self.symmetry_side(k)
+                .is_some_and(|(a, sign)| a < x.len() && sign * (x[a] - self.symmetry[k].position) < 0.0)
         })
     }
 

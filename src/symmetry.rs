@@ -35,13 +35,10 @@ pub struct Planes<const D: usize> {
 impl<const D: usize> Planes<D> {
     /// The planes of a validated scene.
     pub fn from_scene(s: &Scene) -> Self {
-        let planes = s
-            .symmetry
-            .iter()
-            .filter_map(|p| {
-                let axis = p.axis_index()?;
-                let at_min = (p.position - s.domain.min[axis]).abs() <= (p.position - s.domain.max[axis]).abs();
-                Some(Plane { axis, position: p.position, sign: if at_min { 1.0 } else { -1.0 } })
+        let planes = (0..s.symmetry.len())
+            .filter_map(|k| {
+                let (axis, sign) = s.symmetry_side(k)?;
+                Some(Plane { axis, position: s.symmetry[k].position, sign })
             })
             .collect();
         Planes { planes }
@@ -61,11 +58,6 @@ impl<const D: usize> Planes<D> {
     pub fn distance(&self, k: usize, x: &Vector<D>) -> f64 {
         let pl = &self.planes[k];
         pl.sign * (x[pl.axis] - pl.position)
-    }
-
-    /// Bit k set: the plane k whose kept side `x` is not on (strictly beyond it).
-    pub fn beyond(&self, x: &Vector<D>) -> u8 {
-        (0..self.planes.len()).filter(|&k| self.distance(k, x) < 0.0).fold(0, |m, k| m | 1 << k)
     }
 
     /// `x` reflected in the planes of `mask`.
@@ -122,10 +114,6 @@ pub struct Ghosts<const D: usize> {
 impl<const D: usize> Ghosts<D> {
     pub fn new(planes: Planes<D>) -> Self {
         Ghosts { planes, ..Default::default() }
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.pairs.is_empty() && self.appended.is_empty()
     }
 
     /// Append a ghost of every particle within `support` of a plane (one per non-empty subset of
@@ -226,9 +214,5 @@ impl<const D: usize> Ghosts<D> {
         let keep: Vec<bool> = (0..p.len()).map(|i| i < self.n_real).collect();
         p.retain(&keep);
         self.appended.clear();
-    }
-
-    pub fn planes(&self) -> &Planes<D> {
-        &self.planes
     }
 }
