@@ -15,6 +15,7 @@ use crate::kernel::Kernel;
 use crate::math::Vector;
 use crate::particles::{Kind, Particles, GHOST};
 use crate::shared::SharedMut;
+use crate::symmetry::{GhostPair, Ghosts};
 use crate::terms::{self, add_pair_terms, Pair, PairConstants, PairInputs, Rates, TermSet};
 use rayon::prelude::*;
 
@@ -28,7 +29,9 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     a: &mut [Vector<D>],
     drho: &mut [f64],
     drift: &mut [Vector<D>],
+    ghosts: &Ghosts<D>,
 ) {
+    let planes = ghosts.any();
     a.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
     drho.par_iter_mut().for_each(|v| *v = 0.0);
     drift.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
@@ -51,46 +54,23 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
                 // case carries no test of i's kind per pair.
                 // A mirror image pairs only with real particles: the terms between two images
                 // would go to images alone, whose rates are discarded.
+                let fluid = p.kind[i] == Kind::Fluid;
+                let ghost = p.flags[i] & GHOST != 0;
+                let args = (c, kernel, grid, p, i, fluid_before, &mut cells, &out, ghosts);
                 unsafe {
-                    match (p.kind[i] == Kind::Fluid, p.flags[i] & GHOST != 0) {
-                        (true, false) => particle_pairs::<K, T, D, true, false>(
-                            c,
-                            kernel,
-                            grid,
-                            p,
-                            i,
-                            fluid_before,
-                            &mut cells,
-                            &out,
-                        ),
-                        (false, false) => particle_pairs::<K, T, D, false, false>(
-                            c,
-                            kernel,
-                            grid,
-                            p,
-                            i,
-                            fluid_before,
-                            &mut cells,
-                            &out,
-                        ),
-                        (true, true) => {
-                            particle_pairs::<K, T, D, true, true>(c, kernel, grid, p, i, fluid_before, &mut cells, &out)
-                        }
-                        (false, true) => particle_pairs::<K, T, D, false, true>(
-                            c,
-                            kernel,
-                            grid,
-                            p,
-                            i,
-                            fluid_before,
-                            &mut cells,
-                            &out,
-                        ),
+                    match (fluid, ghost, planes) {
+                        (true, false, false) => particle_pairs::<K, T, D, true, false, false>(args),
+                        (false, false, false) => particle_pairs::<K, T, D, false, false, false>(args),
+                        (true, false, true) => particle_pairs::<K, T, D, true, false, true>(args),
+                        (false, false, true) => particle_pairs::<K, T, D, false, false, true>(args),
+                        (true, true, _) => particle_pairs::<K, T, D, true, true, true>(args),
+                        (false, true, _) => particle_pairs::<K, T, D, false, true, true>(args),
                     }
                 }
             }
         });
     }
+    ghosts.fold_into_sources(|k| p.kind[k] == Kind::Fluid, a, drho, drift);
     // Gravity and the XSPH factor, as the gather pass applies them to its sums.
     a.par_iter_mut().zip(drift.par_iter_mut()).zip(p.kind.par_iter()).for_each(|((a, d), &k)| {
         if k == Kind::Fluid {
@@ -122,39 +102,69 @@ impl<const D: usize> Outputs<D> {
     }
 }
 
+/// The arguments of [`particle_pairs`]: the pass's inputs and outputs, particle i and a
+/// scratch cell list.
+type PairArgs<'a, K, const D: usize> = (
+    &'a PairConstants<D>,
+    K,
+    &'a Grid<D>,
+    &'a Particles<D>,
+    usize,
+    &'a [u32],
+    &'a mut NeighbourCells,
+    &'a Outputs<D>,
+    &'a Ghosts<D>,
+);
+
 /// The pairs (i, j > i): i's terms summed here and added once, j's added pair by pair.
 /// `FLUID_I` is whether i is fluid, `GHOST_I` whether it is a mirror image (which pairs with
-/// real particles only).
+/// real particles only), `PLANES` whether this evaluation has mirror images at all (a real i
+/// then tests each j for one, see [`GhostPair`]).
 ///
 /// # Safety
 /// No other thread writes or reads the outputs of i or of any neighbour j > i meanwhile.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: bool, const GHOST_I: bool>(
-    c: &PairConstants<D>,
-    kernel: K,
-    grid: &Grid<D>,
-    p: &Particles<D>,
-    i: usize,
-    fluid_before: &[u32],
-    cells: &mut NeighbourCells,
-    out: &Outputs<D>,
+unsafe fn particle_pairs<
+    K: Kernel,
+    T: TermSet,
+    const D: usize,
+    const FLUID_I: bool,
+    const GHOST_I: bool,
+    const PLANES: bool,
+>(
+    (c, kernel, grid, p, i, fluid_before, cells, out, ghosts): PairArgs<'_, K, D>,
 ) {
     let inputs = PairInputs::new(p);
     let own_i = terms::Side { fluid: FLUID_I, ..inputs.side::<T>(c, i) };
     let mut acc_i = Rates::default();
+    // A ghost i's terms from pairs whose twin gives them to its source are dropped here.
+    let mut dropped = Rates::default();
     let keep = |a: u32, b: u32| FLUID_I || fluid_before[b as usize] > fluid_before[a as usize];
     grid.for_each_neighbor_above(&p.x, i, cells, keep, |j, xij, r2| {
-        if GHOST_I && p.flags[j] & GHOST != 0 {
-            return;
+        let (mut acc, mut add_j) = (&mut acc_i, true);
+        if GHOST_I {
+            if p.flags[j] & GHOST != 0 {
+                return;
+            }
+            match ghosts.pair_rule(&p.id, j, i) {
+                GhostPair::Both => {}
+                GhostPair::RealOnly => acc = &mut dropped,
+                GhostPair::Skip => return,
+            }
+        } else if PLANES && p.flags[j] & GHOST != 0 {
+            match ghosts.pair_rule(&p.id, i, j) {
+                GhostPair::Both => {}
+                GhostPair::RealOnly => add_j = false,
+                GhostPair::Skip => return,
+            }
         }
         // j's kind is tested once and each case compiled apart (as i's is), so the terms see
         // it as a constant: the fluid-fluid pair carries no wall clamp or kind test.
         // SAFETY: the caller's contract, passed on.
         if inputs.fluid(j) {
-            unsafe { pair_terms::<K, T, D, FLUID_I, true>(c, kernel, &inputs, &own_i, &mut acc_i, j, xij, r2, out) }
+            unsafe { pair_terms::<K, T, D, FLUID_I, true>(c, kernel, &inputs, &own_i, acc, j, xij, r2, out, add_j) }
         } else if FLUID_I {
-            unsafe { pair_terms::<K, T, D, FLUID_I, false>(c, kernel, &inputs, &own_i, &mut acc_i, j, xij, r2, out) }
+            unsafe { pair_terms::<K, T, D, FLUID_I, false>(c, kernel, &inputs, &own_i, acc, j, xij, r2, out, add_j) }
         }
     });
     if FLUID_I {
@@ -164,7 +174,8 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: b
 }
 
 /// One pair (i, j > i) of [`particle_pairs`], j's kind known: its terms added to i's sum
-/// (`FLUID_I`) and to j's outputs (`FLUID_J`).
+/// (`FLUID_I`) and to j's outputs (`FLUID_J`, and `add_j`: false for a ghost j whose terms
+/// its source gets from the twin pair).
 ///
 /// # Safety
 /// As [`particle_pairs`], for j.
@@ -180,13 +191,14 @@ unsafe fn pair_terms<K: Kernel, T: TermSet, const D: usize, const FLUID_I: bool,
     xij: Vector<D>,
     r2: f64,
     out: &Outputs<D>,
+    add_j: bool,
 ) {
     let side_j = terms::Side { fluid: FLUID_J, ..inputs.side::<T>(c, j) };
     let pair = Pair::new::<K, T>(c, kernel, xij, r2, own_i, &side_j);
     if FLUID_I {
         add_pair_terms::<T, D>(c, &pair, own_i, &side_j, acc_i);
     }
-    if FLUID_J {
+    if FLUID_J && add_j {
         let mut acc_j = Rates::identity();
         add_pair_terms::<T, D>(c, &pair.mirrored(), &side_j, own_i, &mut acc_j);
         // SAFETY: j's outputs are this slab pair's alone (the caller's contract).

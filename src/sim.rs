@@ -108,7 +108,7 @@ fn evaluate_with<K: Kernel, T: TermSet, const D: usize>(
     // The outputs are moved out for the pass so it can read the rest of `p` while writing them.
     let (mut a, mut drho) = (std::mem::take(&mut p.a), std::mem::take(&mut p.drho));
     let mut drift = std::mem::take(&mut p.drift);
-    pairs::force_pass_pairs::<K, T, D>(&c, kernel, grid, p, &mut a, &mut drho, &mut drift);
+    pairs::force_pass_pairs::<K, T, D>(&c, kernel, grid, p, &mut a, &mut drho, &mut drift, ghosts);
     if let Some(s) = &model.shifting {
         physics::shifting_pass(s, kernel, grid, p, &mut a, &mut drho, &mut drift);
     }

@@ -7,6 +7,7 @@ use sphjet::kernel::{CubicSpline, Kernel};
 use sphjet::math::Vector;
 use sphjet::pairs::force_pass_pairs;
 use sphjet::physics::force_pass_gather;
+use sphjet::symmetry::Ghosts;
 use sphjet::terms::{PairConstants, TermSet, Terms};
 use sphjet::Simulation;
 
@@ -43,7 +44,16 @@ fn rates<T: TermSet, const D: usize>(s: &Simulation<D>, pairs: bool) -> Rates<D>
     let n = s.particles.len();
     let (mut a, mut drho, mut xs) = (vec![Vector::<D>::zeros(); n], vec![0.0; n], vec![Vector::<D>::zeros(); n]);
     if pairs {
-        force_pass_pairs::<CubicSpline, T, D>(&c, k, &s.grid, &s.particles, &mut a, &mut drho, &mut xs);
+        force_pass_pairs::<CubicSpline, T, D>(
+            &c,
+            k,
+            &s.grid,
+            &s.particles,
+            &mut a,
+            &mut drho,
+            &mut xs,
+            &Ghosts::default(),
+        );
     } else {
         force_pass_gather::<CubicSpline, T, D>(&c, k, &s.grid, &s.particles, &mut a, &mut drho, &mut xs);
     }
