@@ -279,6 +279,12 @@ def write_report(res):
         import symmetry_study
 
         L += symmetry_study.render(json.loads(sym.read_text()))
+    # The surface-tension comparison (scripts/sigma_study.py), likewise.
+    sig = ROOT / "docs" / "jets" / "sigma.json"
+    if sig.exists():
+        import sigma_study
+
+        L += sigma_study.render(json.loads(sig.read_text()))
     (ROOT / "docs" / "jets.md").write_text("\n".join(L) + "\n")
     print("wrote docs/jets.md")
 

@@ -219,16 +219,25 @@ def render(res) -> list[str]:
         w(f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {jr.fmt(big(hp), '+.3f')} | {jr.fmt(big(fl), '+.3f')} | "
           f"{jr.fmt(c.get('sheet_speed_over_V'), '+.3f')} | {jr.fmt(big(ang), '+.1f')} | {jr.fmt(c.get('breakup_distance_mm'), '+.2f')} |")
     w("")
-    w("How the wall times were taken (session 12, 2-core Intel Xeon, 2 threads): the two Δx = 0.15 mm rows of the "
-      "issue's comparison (full domain with the 30 d outflow, and the yz quarter with the 10 d outflow) were run back to "
-      "back on an otherwise idle machine with the final engine; every other row ran while builds and tests shared the "
-      "cores, so its wall time is an upper bound and its ratio is noisy (the particle-steps column, final particle count "
-      "× steps, is not). The control row ran on one thread. What the planes cost: every particle within 2h of a plane has "
-      "a mirror image in the grid, and the sheet lies in the plane between the jets, so the yz quarter carries about one "
-      "image per real particle (13 055 images for 14 378 particles at 0.15 mm, 10 d), against 0.15 per particle for the "
-      "z half at 0.2 mm. Images pair only with real particles, which took 15 % off a 0.2 mm quarter's step (identical "
-      "frames). The control row is the noise floor: a round-off-sized change of the jet speed moves the Hasson & Peck "
-      "deviations by up to 0.014 and the sheet-view spray angle by 2.3°.\n")
+    pair = {(r["symmetry"], r["outflow_radius"]): r for r in res["runs"] if r["dx"] == 0.00015 and not r.get("control")}
+    full, quarter = pair.get(("none", 0.06)), pair.get(("yz", SMALL_OUTFLOW))
+    if full and quarter and full.get("wall_seconds") and quarter.get("wall_seconds"):
+        w(f"The issue's comparison at Δx = 0.15 mm: the yz quarter with the 10 d outflow ran in {quarter['wall_seconds']:.0f} s, the "
+          f"full domain with the 30 d outflow in {full['wall_seconds']:.0f} s, a ratio of **{quarter['wall_seconds'] / full['wall_seconds']:.3f}** "
+          "(bound 1/4).\n")
+    w("How the wall times were taken (2-core Intel Xeon, 2 threads): the two Δx = 0.15 mm rows of the issue's comparison "
+      "were rerun in session 13, back to back on an otherwise idle machine, with the engine that computes only one of each "
+      "real-ghost pair and its mirror twin (below); every other row is from session 12's engine, which computed both twins "
+      "(the same sums to round-off), and ran while builds and tests shared the cores, so its wall time is an upper bound and "
+      "its ratio is noisy (the particle-steps column, final particle count × steps, is not). The control row ran on one "
+      "thread. What the planes cost: every particle within 2h of a plane has a mirror image in the grid, and the sheet lies "
+      "in the plane between the jets, so the yz quarter carries about one image per real particle (13 055 images for 14 378 "
+      "particles at 0.15 mm, 10 d), against 0.15 per particle for the z half at 0.2 mm. Images pair only with real "
+      "particles, which took 15 % off a 0.2 mm quarter's step (identical frames); a real-ghost pair (i, image of j) and its "
+      "twin (j, image of i) are mirror images, so only the one whose real particle has the lower id is computed and the "
+      "image's side of it is mirrored into its source: another 14 % off the 0.15 mm quarter (159 s → 137 s). The control "
+      "row is the noise floor: a round-off-sized change of the jet speed moves the Hasson & Peck deviations by up to 0.014 "
+      "and the sheet-view spray angle by 2.3°.\n")
     w("![mean deviation from Hasson & Peck at 5 d against wall time](jets/symmetry_speed_error.png)\n")
     w("Does the near-field deviation fall with resolution? The yz quarter with the 10 d outflow, down to Δx = 0.1 mm "
       "(d/Δx = 20): the largest deviation from Hasson & Peck over |φ| ≤ 30°, with φ of the crossing point (the issue's "

@@ -223,6 +223,28 @@ def test_drop_oscillation_3d(quick):
     assert fine["status"] == "ok" and fine["error"] <= 0.08, fine["errors"]
 
 
+def test_rayleigh_plateau_growth_and_pinch_off(quick):
+    # Measured at R = 6 Δx: s within 1.8 % (kR = 0.5) and 1.9 % (kR = 0.7) of Rayleigh's rate,
+    # pinch-off at 18 and 16 ms, the largest piece 0.89 and 0.98 of one wavelength's volume;
+    # both columns then blow up (19 and 18 ms, docs/validation.md). s ∝ sqrt(σ): σ off by a
+    # factor 1.3 would move s by 14 %; a column without surface tension does not grow at all.
+    for case in ("rayleigh-plateau-kr0.5", "rayleigh-plateau-kr0.7"):
+        coarse, fine = finer(quick[1], case)
+        assert fine["error"] <= 0.08, (case, fine["errors"])
+        assert fine["pinch_off_time"] is not None, case
+        assert 0.8 <= fine["main_drop_over_wavelength_volume"] <= 1.0, (case, fine["pieces_over_wavelength_volume"])
+
+
+def test_sheet_retraction_2d(quick):
+    # Measured: the rims' centroids retract at 0.931 and 0.952 of sqrt(2σ/(ρe)) at e = 8 and
+    # 12 Δx (tips 0.80). V ∝ sqrt(σ): σ off by a factor 1.5 would move the speed by 22 %; a
+    # rim that does not form (the surface force off) leaves it near zero.
+    coarse, fine = finer(quick[1], "sheet-retraction-2d")
+    assert fine["status"] == "ok" and fine["error"] <= 0.10, fine["errors"]
+    assert coarse["status"] == "ok" and coarse["error"] <= 0.12, coarse["errors"]
+    assert fine["tip_speed"] < fine["speed"], (fine["tip_speed"], fine["speed"])
+
+
 def test_validate_dispatch_from_the_console_script(run_cli):
     r = run_cli("validate", "no-such-case")
     assert r.returncode == 2

@@ -1,14 +1,9 @@
 """The surface-tension cases: a drop at rest (Laplace pressure), started as a square or cube
-so that it must first relax to a disc or sphere, and an oscillating drop (Rayleigh's
-frequency, Lamb's damping). Each builds a built-in scene with overrides and returns one
-record (``measures.record``).
-
-Also the runners of two capillary flows not yet in ``cases.CASES``, because the engine does
-not run them through yet (issue 16's notes): a retracting sheet (Taylor-Culick) and a
-Rayleigh-Plateau column. Both blow up by the tensile instability where the surface is
-concave and the liquid is in tension; with particle shifting they run, but the sheet
-retracts 13-40 % below Culick's speed and the column grows 29 % faster than Rayleigh's rate
-at R = 5 Δx."""
+so that it must first relax to a disc or sphere; an oscillating drop (Rayleigh's frequency,
+Lamb's damping); a retracting sheet (Taylor–Culick's speed); and a periodic liquid column
+(Rayleigh–Plateau growth rate and pinch-off). Each builds a built-in scene with overrides and
+returns one record (``measures.record``); a run that fails part-way is measured on the samples
+before the failure and its record says so (``status``, ``message``)."""
 
 from __future__ import annotations
 
@@ -230,10 +225,43 @@ def sheet_tips(sim):
     return float(x.min() - half), float(x.max() + half)
 
 
+def rim_centroids(sim, thickness):
+    """x of the centroid of each edge's rim (left, right): the fluid from the tip inward, past
+    the rim's thickest Δx-wide slice, to the first slice no thicker than 1.2 e, where the rim has
+    joined the flat sheet (nan before a rim thicker than that has formed). The rim's centre
+    moves at the Taylor–Culick speed; its tip trails it by the rim's growing radius."""
+    f = np.asarray(sim.kind) == 0
+    x, y = sim.positions[f, 0], sim.positions[f, 1]
+    dx = sim.parameters["dx"]
+    out = []
+    for sign in (-1.0, 1.0):
+        # Distance inward from this edge's tip, slice by slice.
+        depth = (sign * x).max() - sign * x
+        k = (depth / dx).astype(int)
+        n = int(k.max()) + 1
+        lo = np.full(n, np.inf)
+        hi = np.full(n, -np.inf)
+        np.minimum.at(lo, k, y)
+        np.maximum.at(hi, k, y)
+        thick = np.where(np.isfinite(lo), hi - lo + dx, 0.0)
+        # The rim's front slices are thin too (it is round): the neck lies inward of the rim's
+        # thickest slice, the thickest of this edge's half of the sheet.
+        near = thick[: max(1, n // 2)]
+        top = int(np.argmax(near))
+        if near[top] <= 1.2 * thickness:
+            out.append(float("nan"))
+            continue
+        flat = np.nonzero(thick[top:] <= 1.2 * thickness)[0]
+        end = top + flat[0] if len(flat) else n
+        out.append(float(x[k < end].mean()))
+    return out[0], out[1]
+
+
 def sheet_retraction(res):
     """A sheet of thickness e = 0.2 mm (e/Δx = ``res``) and length 6 mm, at rest with two free
-    edges: the speed of each retracting edge, fitted over the second half of the run (the rim
-    has formed by then), against Taylor–Culick's sqrt(2σ/(ρe))."""
+    edges: the speed of each edge's rim, its centroid's retraction fitted over the second half of
+    the run (the rim has formed by then), against Taylor–Culick's sqrt(2σ/(ρe)). The tips'
+    speed is recorded beside it."""
     dx = E_SHEET / res
     half_l = 0.5 * L_SHEET
     ov = {
@@ -248,37 +276,55 @@ def sheet_retraction(res):
     prm = sim.parameters
     v_tc = taylor_culick(prm["surface_tension"], prm["rho0"], E_SHEET)
     clock = Clock()
-    t_s, left, right = [0.0], [], []
-    lo, hi = sheet_tips(sim)
-    left.append(lo)
-    right.append(hi)
-    for t in SHEET_TIMES:
-        clock.run(sim, t)
+    samples = {"t": [], "tip_left": [], "tip_right": [], "rim_left": [], "rim_right": []}
+
+    def sample(t):
         lo, hi = sheet_tips(sim)
-        t_s.append(t)
-        left.append(lo)
-        right.append(hi)
-    t_arr = np.array(t_s)
-    # Retraction distance of each edge, averaged over the two.
-    d = 0.5 * ((np.array(left) + half_l) + (half_l - np.array(right)))
-    late = t_arr >= 0.5 * t_arr[-1]
-    speed = float(np.polyfit(t_arr[late], d[late], 1)[0])
-    speeds = {"left": float(np.polyfit(t_arr[late], np.array(left)[late], 1)[0]), "right": float(-np.polyfit(t_arr[late], np.array(right)[late], 1)[0])}
-    err = abs(speed / v_tc - 1)
+        cl, cr = rim_centroids(sim, E_SHEET)
+        for key, v in zip(samples, (t, lo, hi, cl, cr)):
+            samples[key].append(v)
+
+    sample(0.0)
+    status, message = "ok", None
+    for t in SHEET_TIMES:
+        try:
+            clock.run(sim, t)
+        except (SimulationError, ValueError) as e:
+            status, message = "blew up", str(e)
+            break
+        sample(t)
+    t_arr = np.array(samples["t"])
+    late = t_arr >= 0.5 * SHEET_TIMES[-1]
+
+    def speed(key, sign):
+        """Retraction speed of one series over the late samples (nan with fewer than 3)."""
+        y = np.array(samples[key])
+        ok = late & np.isfinite(y)
+        return float(sign * np.polyfit(t_arr[ok], y[ok], 1)[0]) if ok.sum() >= 3 else float("nan")
+
+    rim = {"left": speed("rim_left", 1.0), "right": speed("rim_right", -1.0)}
+    tip = {"left": speed("tip_left", 1.0), "right": speed("tip_right", -1.0)}
+    v_rim = 0.5 * (rim["left"] + rim["right"])
+    v_tip = 0.5 * (tip["left"] + tip["right"])
+    err = abs(v_rim / v_tc - 1)
     return record(
         "sheet-retraction-2d",
         res,
         sim,
         clock,
-        "|V/V_TC − 1|, V the edges' mean retraction speed over the second half of the run",
+        "|V/V_TC − 1|, V the mean speed of the two rims' centroids over the second half of the run",
         err,
-        {"retraction speed": err, "left edge": abs(speeds["left"] / v_tc - 1), "right edge": abs(speeds["right"] / v_tc - 1)},
+        {"retraction speed": err, "left rim": abs(rim["left"] / v_tc - 1), "right rim": abs(rim["right"] / v_tc - 1), "tips": abs(v_tip / v_tc - 1)},
         e_over_dx=E_SHEET / dx,
-        speed=speed,
+        speed=v_rim,
+        tip_speed=v_tip,
         speed_taylor_culick=v_tc,
-        edge_speeds=speeds,
-        retraction={"t": t_arr.tolist(), "d": d.tolist()},
+        rim_speeds=rim,
+        tip_speeds=tip,
+        retraction=samples,
         max_density_deviation=sim.diagnostics()["max_density_deviation"],
+        status=status,
+        message=message,
     )
 
 
@@ -353,9 +399,15 @@ def rayleigh_plateau(kr, res, overrides=None):
     t_s, zeta, r_min = [0.0], [0.0], [R_JET]
     t_pinch = None
     t = 0.0
+    status, message = "ok", None
     while t < RP_T_END - 1e-12:
         t = min(RP_T_END, t + 2.5e-4)
-        clock.run(sim, t)
+        try:
+            clock.run(sim, t)
+        except (SimulationError, ValueError) as e:
+            # The fit below uses the samples before the failure; the record says it failed.
+            status, message = "blew up", str(e)
+            break
         radius, vols = column_profile(sim, length, nbins)
         t_s.append(t)
         zeta.append(float(2 * np.mean(radius * np.cos(k * zc))))
@@ -365,8 +417,14 @@ def rayleigh_plateau(kr, res, overrides=None):
             t_pinch = t
     t_arr, z_arr = np.array(t_s), np.array(zeta)
     # The linear phase: the mode's amplitude below 0.3 R (ζ = A sinh(st) from a start at rest).
-    lin = (t_arr > 0) & (np.abs(z_arr) < 0.3 * R_JET)
+    big = np.nonzero(np.abs(z_arr) >= 0.3 * R_JET)[0]
+    t_big = t_arr[big[0]] if len(big) else np.inf
+    lin = (t_arr > 0) & (t_arr < t_big)
     s_fit, a_fit = fit_sinh(t_arr[lin], z_arr[lin], s_exact)
+    # Cross-check: the slope of log ζ while 0.03 R < ζ < 0.3 R, where ζ ∝ e^(st) whatever the
+    # start left (the lattice column's own relaxation moves the surface by more than the seed).
+    grow = lin & (z_arr > 0.03 * R_JET)
+    s_exp = float(np.polyfit(t_arr[grow], np.log(z_arr[grow]), 1)[0]) if grow.sum() >= 4 else float("nan")
     _, vols = column_profile(sim, length, nbins)
     pieces = sorted(column_pieces(vols), reverse=True)
     wavelength_vol = math.pi * R_JET**2 * length
@@ -378,8 +436,9 @@ def rayleigh_plateau(kr, res, overrides=None):
         clock,
         "|s/s_Rayleigh − 1|, s from ζ = A sinh(st) fitted to the radius mode while ζ < 0.3 R",
         err,
-        {"growth rate": err},
+        {"growth rate": err, "growth rate, exponential fit": abs(s_exp / s_exact - 1)},
         kr=kr_actual,
+        growth_rate_exponential=s_exp,
         r_over_dx=res,
         growth_rate=s_fit,
         growth_rate_rayleigh=s_exact,
@@ -388,6 +447,9 @@ def rayleigh_plateau(kr, res, overrides=None):
         main_drop_over_wavelength_volume=pieces[0] / wavelength_vol if t_pinch is not None else None,
         n_satellites=len(pieces) - 1 if t_pinch is not None else 0,
         mode={"t": t_arr.tolist(), "zeta_over_r": (z_arr / R_JET).tolist(), "r_min_over_r": (np.array(r_min) / R_JET).tolist()},
+        linear_samples=int(np.count_nonzero(lin)),
+        status=status,
+        message=message,
     )
 
 

@@ -37,7 +37,7 @@ from .exact import (
     tg_exact_velocity,
 )
 from .measures import Clock, convergence_order, disorder, record, rel_l2, rows_mean, time_label
-from .capillary import drop_oscillation, laplace
+from .capillary import drop_oscillation, laplace, rayleigh_plateau, sheet_retraction
 from .references import dam_references
 
 # --------------------------------------------------------------------------------------
@@ -395,6 +395,9 @@ CASES: dict[str, Case] = {
     "laplace-3d": Case(partial(laplace, 3), (4, 6, 10, 16), 0.05, "issue 16: Δp within 5 % at R ≥ 16 Δx", "drop radius R = 1 mm"),
     "drop-oscillation-2d": Case(partial(drop_oscillation, 2), (10, 15, 25, 40), 0.05, "issue 16: frequency within 5 %", "drop radius R = 1 mm"),
     "drop-oscillation-3d": Case(partial(drop_oscillation, 3), (4, 6, 10, 16), 0.05, "issue 16: frequency within 5 %", "drop radius R = 1 mm"),
+    "rayleigh-plateau-kr0.5": Case(partial(rayleigh_plateau, 0.5), (4, 6, 9), 0.10, "issue 16: growth rate within 10 %", "column radius R = 0.5 mm"),
+    "rayleigh-plateau-kr0.7": Case(partial(rayleigh_plateau, 0.7), (4, 6, 9), 0.10, "issue 16: growth rate within 10 %", "column radius R = 0.5 mm"),
+    "sheet-retraction-2d": Case(sheet_retraction, (8, 12, 18), 0.10, "issue 16: Taylor–Culick speed within 10 % (e ≥ 8 Δx)", "sheet thickness e = 0.2 mm"),
 }
 
 

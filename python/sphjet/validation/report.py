@@ -94,6 +94,9 @@ REFERENCES = {
     "laplace-3d": "Laplace: Δp = 2σ/R, R from the drop's volume",
     "drop-oscillation-2d": "Rayleigh (1879): ω² = n(n²−1) σ/(ρR³), n = 2; damping 2n(n−1)ν/R² (Lamb's argument)",
     "drop-oscillation-3d": "Rayleigh (1879): ω² = n(n−1)(n+2) σ/(ρR³), n = 2; damping (n−1)(2n+1)ν/R² (Lamb 1932)",
+    "rayleigh-plateau-kr0.5": "Rayleigh (1878): s² = σ/(ρR³) kR (1 − k²R²) I1(kR)/I0(kR), kR = 0.5",
+    "rayleigh-plateau-kr0.7": "Rayleigh (1878): the same, kR = 0.7 (near the fastest mode, 0.697)",
+    "sheet-retraction-2d": "Taylor (1959), Culick (1960): V = sqrt(2σ/(ρe))",
 }
 
 
@@ -341,6 +344,41 @@ def _notes(name, recs, s):
             "dissipation that the stress-free surface carries in the real flow is not represented at a truncated kernel. The viscosity is 20 times water's: at 10 times, a growing surface "
             "instability blew the R = 15 Δx drop up after 22 ms."
         )
+    if name.startswith("rayleigh-plateau-"):
+        for r in recs:
+            if r.get("status") != "ok":
+                lines.append(f"At R = {r['resolution']} Δx the run failed before its end: {r.get('message')}.")
+        parts = []
+        for r in recs:
+            t_p = r.get("pinch_off_time")
+            pinch = (
+                f"pinched off by {1e3 * t_p:.2f} ms into {r['n_satellites'] + 1} piece(s), the largest "
+                f"{r['main_drop_over_wavelength_volume']:.3f} of one wavelength's volume"
+                if t_p is not None
+                else "no pinch-off within the run"
+            )
+            parts.append(
+                f"R = {r['resolution']} Δx: s = {r['growth_rate']:.1f} /s against Rayleigh's {r['growth_rate_rayleigh']:.1f} /s "
+                f"(kR = {r['kr']:.3f}, fitted over {r.get('linear_samples', 'n/a')} samples of the linear phase), {pinch}"
+            )
+        lines.append(
+            "The column starts with the growing mode's velocity (surface speed 2 % of R s), undisplaced, so the mode's amplitude "
+            "follows ζ = A sinh(st); s is fitted while ζ < 0.3 R. " + "; ".join(parts) + "."
+        )
+    if name == "sheet-retraction-2d":
+        for r in recs:
+            if r.get("status") != "ok":
+                lines.append(f"At e = {r['resolution']} Δx the run failed before its end: {r.get('message')}.")
+        parts = [
+            f"e = {r['resolution']} Δx: rims {r['speed'] / r['speed_taylor_culick']:.3f}, tips {r['tip_speed'] / r['speed_taylor_culick']:.3f}"
+            for r in recs
+        ]
+        lines.append(
+            f"Speeds over Taylor–Culick's {fin['speed_taylor_culick']:.3f} m/s, fitted over the second half of the run (the sheet is 10 times "
+            "as viscous as water, Oh = μ/sqrt(ρσe) = 0.08): " + "; ".join(parts) + ". The rim is the fluid from the tip inward to the first "
+            "Δx-wide slice no thicker than 1.2 e; its centroid moves at the Taylor–Culick speed in the theory, while the tip trails it by the "
+            "rim's growing radius."
+        )
     return "\n\n".join(lines)
 
 
@@ -523,6 +561,8 @@ def write_report(docs, out, records, summaries, stability, claims, info):
         "hydrostatic": "pressure noise of the compressed lattice that density diffusion does not remove at this resolution",
         "dam-break": "the computed front converges ahead of both experiments (gate removal and floor conditions of the experiments are not modelled); no time shift applied",
         "laplace-3d": "the finest drop blew up at 25 ms, inside the averaging window (a particle thrown out of the domain): a growing surface instability of the free-surface force (issue 16); 9.3 % at 10 across",
+        "rayleigh-plateau-kr0.5": "at R = 9 Δx the column blew up at 9.6 ms, before its mode reached 0.3 R, and the fitted rate is the blow-up's; at R = 6 Δx the rate is within 1.8 % and the column pinches off (18 ms) before it blows up (19 ms): the 3-D free-surface force's surface instability, which sets in sooner at finer resolution (as laplace-3d's at 16 across)",
+        "rayleigh-plateau-kr0.7": "at R = 9 Δx the column blew up at 10.6 ms, before its mode reached 0.3 R, and the fitted rate is the blow-up's; at R = 6 Δx the rate is within 1.9 % and the column pinches off (16 ms) before it blows up (18 ms): the same surface instability as at kR = 0.5",
         "drop-oscillation-3d": "ω is high and not yet converging from 10 to 16 across; the surface force's 3.7 % excess on a smooth sphere at 16 across (tests/engine/surface_tension.rs) accounts for about 2 % of it",
     }
     missed = [n for n, s_ in summaries.items() if not s_["bound_met_at_finest"]]
