@@ -34,6 +34,19 @@ from .exact import (
 from .measures import Clock, record
 
 
+def run_sampled(sim, clock, times, sample):
+    """Run to each of ``times`` in turn and call ``sample(t)`` after each. A run that fails ends
+    the loop: the caller measures the samples taken before, and the record says it failed.
+    Returns (status, message): ("ok", None), or ("blew up", the engine's error)."""
+    for t in times:
+        try:
+            clock.run(sim, t)
+        except (SimulationError, ValueError) as e:
+            return "blew up", str(e)
+        sample(t)
+    return "ok", None
+
+
 def drop_state(sim):
     """Centre, equivalent radius (from the fluid volume Σ m/ρ), and the fluid arrays."""
     f = np.asarray(sim.kind) == 0
@@ -77,18 +90,15 @@ def laplace(dim, res, overrides=None):
     clock = Clock()
     history = {"t": [], "p_inner_over_exact": [], "capillary_number": [], "roundness_over_dx": []}
     t_avg = LAPLACE_AVERAGE_FROM
-    status, message = "ok", None
-    for t in LAPLACE_TIMES:
-        try:
-            clock.run(sim, t)
-        except (SimulationError, ValueError) as e:
-            status, message = "blew up", str(e)
-            break
+
+    def sample(t):
         p_in, r_eq, speed, round_dx = inner_pressure(sim)
         history["t"].append(t)
         history["p_inner_over_exact"].append(p_in / laplace_pressure(sigma, r_eq, dim))
         history["capillary_number"].append(mu * speed / sigma)
         history["roundness_over_dx"].append(round_dx)
+
+    status, message = run_sampled(sim, clock, LAPLACE_TIMES, sample)
     late = np.array(history["t"]) >= t_avg - 1e-12
     if status == "ok" and late.any():
         ratio = float(np.mean(np.array(history["p_inner_over_exact"])[late]))
@@ -178,15 +188,12 @@ def drop_oscillation(dim, res):
     clock = Clock()
     _, r_eq, _, _ = drop_state(sim)
     t_s, q_s = [0.0], [mode2_moment(sim)]
-    status, message = "ok", None
-    try:
-        for t in OSC_TIMES:
-            clock.run(sim, t)
-            t_s.append(t)
-            q_s.append(mode2_moment(sim))
-    except (SimulationError, ValueError) as e:
-        # The fit below uses the samples before the failure; the record says it failed.
-        status, message = "blew up", str(e)
+
+    def sample(t):
+        t_s.append(t)
+        q_s.append(mode2_moment(sim))
+
+    status, message = run_sampled(sim, clock, OSC_TIMES, sample)
     _, r_eq, _, _ = drop_state(sim)
     omega_r = rayleigh_frequency(2, sigma, rho0, r_eq, dim)
     gamma_l = lamb_damping(2, mu / rho0, r_eq, dim)
@@ -285,14 +292,7 @@ def sheet_retraction(res):
             samples[key].append(v)
 
     sample(0.0)
-    status, message = "ok", None
-    for t in SHEET_TIMES:
-        try:
-            clock.run(sim, t)
-        except (SimulationError, ValueError) as e:
-            status, message = "blew up", str(e)
-            break
-        sample(t)
+    status, message = run_sampled(sim, clock, SHEET_TIMES, sample)
     t_arr = np.array(samples["t"])
     late = t_arr >= 0.5 * SHEET_TIMES[-1]
 
@@ -397,24 +397,23 @@ def rayleigh_plateau(kr, res, overrides=None):
     nbins = cells
     zc = (np.arange(nbins) + 0.5) * length / nbins
     t_s, zeta, r_min = [0.0], [0.0], [R_JET]
-    t_pinch = None
-    t = 0.0
-    status, message = "ok", None
+    pinch = []
+    times, t = [], 0.0
     while t < RP_T_END - 1e-12:
         t = min(RP_T_END, t + 2.5e-4)
-        try:
-            clock.run(sim, t)
-        except (SimulationError, ValueError) as e:
-            # The fit below uses the samples before the failure; the record says it failed.
-            status, message = "blew up", str(e)
-            break
+        times.append(t)
+
+    def sample(t):
         radius, vols = column_profile(sim, length, nbins)
         t_s.append(t)
         zeta.append(float(2 * np.mean(radius * np.cos(k * zc))))
         r_min.append(float(radius.min()))
         # One wavelength of a periodic column: the first empty slice is the pinch-off.
-        if t_pinch is None and not (vols > 0).all():
-            t_pinch = t
+        if not pinch and not (vols > 0).all():
+            pinch.append(t)
+
+    status, message = run_sampled(sim, clock, times, sample)
+    t_pinch = pinch[0] if pinch else None
     t_arr, z_arr = np.array(t_s), np.array(zeta)
     # The linear phase: the mode's amplitude below 0.3 R (ζ = A sinh(st) from a start at rest).
     big = np.nonzero(np.abs(z_arr) >= 0.3 * R_JET)[0]
