@@ -104,6 +104,27 @@ def render(res) -> list[str]:
             f"{s.get('drops_resolved', 'n/a')} | {jr.fmt(s.get('D32_mm'), '.2f')} | {jr.fmt(s.get('resolved_min_diameter_mm'), '.2f')} |"
         )
     w("")
+    with_sigma = [r for r in res["runs"] if r["sigma"] and (r.get("spray") or {}).get("D32_mm")]
+    if with_sigma:
+        parts = [f"D32 = {r['spray']['D32_mm']:.2f} mm = {r['spray']['D32_mm'] / (r['dx'] * 1e3):.1f} Δx at Δx = {r['dx'] * 1e3:g} mm"
+                 for r in with_sigma]
+        ratios = [r["spray"]["D32_mm"] / (r["dx"] * 1e3) for r in with_sigma]
+        follows = len(ratios) > 1 and max(ratios) / min(ratios) < 1.25
+        verdict = ("The Sauter diameter follows the spacing (its ratio to Δx changes by less than 25 % when Δx halves): it is "
+                   "resolution, not physics (issue 17)." if follows else
+                   "The Sauter diameter does not simply follow the spacing (its ratio to Δx changes by 25 % or more when Δx "
+                   "halves).")
+        pairs = []
+        for r in with_sigma:
+            base = next((b for b in res["runs"] if b["dx"] == r["dx"] and b["symmetry"] == r["symmetry"] and not b["sigma"]), None)
+            if base and base.get("spray"):
+                pairs.append(f"{r['spray']['drops_resolved']} resolved drops against {base['spray']['drops_resolved']} without σ, "
+                             f"breakup length {r['spray']['breakup_length_mm']:.1f} against {base['spray']['breakup_length_mm']:.1f} mm "
+                             f"at Δx = {r['dx'] * 1e3:g} mm")
+        w("With σ the sheet breaks into drops: " + "; ".join(parts) + ". " + verdict + " The lace that the sheet tears into "
+          "without σ (it thins below the spacing) is collected by σ into fewer, larger drops (" + "; ".join(pairs) + "); the "
+          "sheet still tears where it thins to about the spacing, so its breakup length is the resolution's, not σ's. "
+          "Resolving the sheet to its physical breakup takes finer spacings than these (issue 17).\n")
     w("Wall times: runs on a 2-core Intel Xeon with 2 threads while other work shared the cores (upper bounds); the cost "
       "of the surface-tension passes alone is in docs/performance.md.\n")
     for r in res["runs"]:

@@ -256,9 +256,13 @@ def render(res) -> list[str]:
       "geometry described above, not resolution. Binned by the crossing velocity, the deviation halves with each "
       "refinement, to 3-4 % at 0.1 mm.\n")
     w("A finer default (measured by hand, not by this script: `sphjet run` against `sphjet run --set dx=0.0002 --set "
-      "symmetry=yz --set outflow_radius=0.02`, back to back, idle, 20 ms): today's default ran in 35.9 s (50.4 s with its "
-      "diagnostics) with a mean deviation of 0.377 at 5 d; the candidate in 69.1 s (84.8 s) with 0.148. It is 1.9 times "
-      "slower and does not reach the 0.14 of the full 0.2 mm run, so the default is unchanged.\n")
+      "symmetry=yz --set outflow_radius=0.02`, back to back, idle, 20 ms, the mean deviation from the run's own jets "
+      "section). Session 12: today's default ran in 35.9 s with a mean deviation of 0.377 at 5 d, the candidate in 69.1 s "
+      "with 0.148. Session 13, with the twin pairs computed once: the default in 32.9 s (0.377, the same frames), the "
+      "candidate in 65.1 s with 0.107 (the summation order changed, and the sheet's deviation moves by more than the "
+      "control's 0.014 with it). The candidate is accurate enough but 1.98 times slower, so the default is unchanged: "
+      "the quarter's sheet, which lies in the plane between the jets, carries one mirror image per particle, and each "
+      "image costs a neighbour search.\n")
     for r in res["runs"]:
         if r.get("picture"):
             label = {"none": "full domain", "z": "z half", "yz": "yz quarter, unfolded"}[r["symmetry"]]
