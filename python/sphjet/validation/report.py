@@ -375,8 +375,8 @@ def _notes(name, recs, s):
         ]
         lines.append(
             f"Speeds over Taylor–Culick's {fin['speed_taylor_culick']:.3f} m/s, fitted over the second half of the run (the sheet is 10 times "
-            "as viscous as water, Oh = μ/sqrt(ρσe) = 0.08): " + "; ".join(parts) + ". The rim is the fluid from the tip inward to the first "
-            "Δx-wide slice no thicker than 1.2 e; its centroid moves at the Taylor–Culick speed in the theory, while the tip trails it by the "
+            "as viscous as water, Oh = μ/sqrt(ρσe) = 0.08): " + "; ".join(parts) + ". The rim is the fluid from the tip inward, past the rim's "
+            "thickest Δx-wide slice, to the first slice no thicker than 1.2 e; its centroid moves at the Taylor–Culick speed in the theory, while the tip trails it by the "
             "rim's growing radius."
         )
     return "\n\n".join(lines)
