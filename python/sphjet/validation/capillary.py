@@ -397,23 +397,23 @@ def rayleigh_plateau(kr, res, overrides=None):
     nbins = cells
     zc = (np.arange(nbins) + 0.5) * length / nbins
     t_s, zeta, r_min = [0.0], [0.0], [R_JET]
-    pinch = []
+    t_pinch = None
     times, t = [], 0.0
     while t < RP_T_END - 1e-12:
         t = min(RP_T_END, t + 2.5e-4)
         times.append(t)
 
     def sample(t):
+        nonlocal t_pinch
         radius, vols = column_profile(sim, length, nbins)
         t_s.append(t)
         zeta.append(float(2 * np.mean(radius * np.cos(k * zc))))
         r_min.append(float(radius.min()))
         # One wavelength of a periodic column: the first empty slice is the pinch-off.
-        if not pinch and not (vols > 0).all():
-            pinch.append(t)
+        if t_pinch is None and not (vols > 0).all():
+            t_pinch = t
 
     status, message = run_sampled(sim, clock, times, sample)
-    t_pinch = pinch[0] if pinch else None
     t_arr, z_arr = np.array(t_s), np.array(zeta)
     # The linear phase: the mode's amplitude below 0.3 R (ζ = A sinh(st) from a start at rest).
     big = np.nonzero(np.abs(z_arr) >= 0.3 * R_JET)[0]
