@@ -83,6 +83,10 @@ pub struct Scene {
     /// Speed of every nozzle that states none, and the default eos.v_ref (m/s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jet_speed: Option<f64>,
+    /// The Weber number on the jet radius, We = ρ0 V² R_j / σ: when given, it sets jet_speed
+    /// (see [`Scene::resolve_weber`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weber: Option<f64>,
     /// Inflow nozzles, `[[nozzle]]` in TOML.
     #[serde(default, rename = "nozzle", skip_serializing_if = "Vec::is_empty")]
     pub nozzles: Vec<Nozzle>,
@@ -812,6 +816,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("drop-oscillation-3d", include_str!("../cases/drop-oscillation-3d.toml")),
     ("sheet-retraction-2d", include_str!("../cases/sheet-retraction-2d.toml")),
     ("rayleigh-plateau-3d", include_str!("../cases/rayleigh-plateau-3d.toml")),
+    ("closed-rim-jets", include_str!("../cases/closed-rim-jets.toml")),
 ];
 
 /// Short names for the settings users change most, mapped to their dotted paths.
@@ -829,6 +834,7 @@ pub const ALIASES: &[(&str, &str)] = &[
     ("xsph", "terms.xsph.enabled"),
     ("shifting", "terms.shifting.enabled"),
     ("jet_speed", "jet_speed"),
+    ("weber", "weber"),
     ("outflow_radius", "outflow.radius"),
 ];
 
@@ -1038,8 +1044,66 @@ impl Scene {
                 *m = base.join(m.as_str()).to_string_lossy().into_owned();
             }
         }
+        scene.resolve_weber()?;
         scene.validate()?;
         Ok(scene)
+    }
+
+    /// `weber = We` sets the jet speed V = sqrt(We σ / (ρ0 R_j)) from the Weber number on the
+    /// jet radius R_j (half the nozzles' common diameter), so that a capillary scene is set by
+    /// its one dimensionless number. A jet_speed or nozzle speed beside it must agree (a run's
+    /// scene.toml holds both): otherwise it is an error naming the speed's key.
+    fn resolve_weber(&mut self) -> Result<()> {
+        let Some(we) = self.weber else { return Ok(()) };
+        positive("weber", we)?;
+        let (sigma, rho0) = (self.fluid.surface_tension, self.fluid.rho0);
+        if !(sigma.is_finite() && sigma >= 0.0 && rho0.is_finite() && rho0 > 0.0) {
+            return Ok(()); // `validate` names fluid.surface_tension or fluid.rho0
+        }
+        if sigma == 0.0 {
+            return Err(Error::input(
+                "weber",
+                format!(
+                    "the Weber number needs a surface tension: expected fluid.surface_tension > 0 (N/m), got {sigma}"
+                ),
+            ));
+        }
+        let Some(first) = self.nozzles.first() else {
+            return Err(Error::input(
+                "weber",
+                "the Weber number is on the jet radius: expected at least one [[nozzle]]",
+            ));
+        };
+        let d = first.diameter;
+        positive("nozzle.0.diameter", d)?;
+        if let Some(i) = self.nozzles.iter().position(|n| n.diameter != d) {
+            return Err(Error::input(
+                format!("nozzle.{i}.diameter"),
+                format!(
+                    "weber needs nozzles of one diameter: expected {d} (nozzle 0's), got {}",
+                    self.nozzles[i].diameter
+                ),
+            ));
+        }
+        let v = (we * sigma / (rho0 * 0.5 * d)).sqrt();
+        let clash = |given: f64| (given - v).abs() > 1e-9 * v;
+        if let Some(j) = self.jet_speed.filter(|&j| clash(j)) {
+            return Err(Error::input(
+                "jet_speed",
+                format!("{j} m/s disagrees with weber = {we}, which sets the jet speed to {v} m/s: give one of them"),
+            ));
+        }
+        if let Some((i, n)) = self.nozzles.iter().enumerate().find(|(_, n)| n.speed.is_some_and(clash)) {
+            return Err(Error::input(
+                format!("nozzle.{i}.speed"),
+                format!(
+                    "{} m/s disagrees with weber = {we}, which sets the jet speed to {v} m/s: give one of them",
+                    n.speed.unwrap_or_default()
+                ),
+            ));
+        }
+        self.jet_speed = Some(v);
+        Ok(())
     }
 
     /// Load a built-in scene or a file, with overrides.

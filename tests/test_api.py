@@ -22,6 +22,7 @@ COARSE = {
     "drop-oscillation-3d": {"dx": 2e-4},
     "sheet-retraction-2d": {"dx": 5e-5},
     "rayleigh-plateau-3d": {"dx": 1.5e-4},
+    "closed-rim-jets": {"dx": 4e-4},
 }
 
 
@@ -42,7 +43,8 @@ def test_every_builtin_scene_steps(name):
     assert sim.time > 0
     assert sim.positions.shape == (n, sim.dim)
     assert np.isfinite(sim.positions).all() and np.isfinite(sim.velocities).all()
-    assert sim.diagnostics()["n_fluid"] + sim.diagnostics()["n_wall"] == n
+    diag = sim.diagnostics()
+    assert diag["n_fluid"] + diag["n_wall"] + diag["n_inlet"] == n
 
 
 def test_state_arrays_have_the_documented_shapes_and_types():

@@ -13,6 +13,7 @@ DEFERRED = {
     ("sphjet.plots", "jet_animation"): "matplotlib's animation writer and meshio (through .io) only for an animation",
     ("sphjet.post", "_post_process_jets"): "the sheet analysis and figures only after a run with flux probes",
     ("sphjet.post", "_spray"): "scipy (the spray's k-d trees and fits) only after a run with flux probes",
+    ("sphjet.plots", "spray_figure"): "scipy and the spray analysis only for a spray figure",
     ("sphjet.analysis.jets", "load_run"): "meshio (through .io) only when a run's frames are read",
     ("sphjet", "sweep"): "dask, distributed and pandas (0.8 s to import) only when a sweep runs",
     ("sphjet.cli", "_main"): "dask, distributed and pandas only for `sphjet sweep`",

@@ -186,7 +186,7 @@ def test_short_low_resolution_run_of_the_scene(run_cli, tmp_path):
     spray = summary["spray"]
     assert "error" not in spray, spray
     rows = np.load(out / "drops.npy")
-    assert rows.shape[1] == len(spray["columns"]) == 11
+    assert rows.shape[1] == len(spray["columns"]) == 12
     times = np.unique(rows[:, 0])
     assert np.all(np.isin(rows[rows[:, -1] == 1, 0], times)) and (rows[:, -1] == 1).sum() == len(times)
     # The intact sheet holds most of the post-impingement liquid and reaches beyond the

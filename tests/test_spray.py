@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 from sphjet.analysis import spray
+from sphjet.analysis.jets import Plane, hasson_peck, taylor_rim
 from sphjet.analysis.spray import DEFAULT_LINK_OVER_DX, components, drops, fit_gamma, fit_rosin_rammler, histogram
 
 LINK = DEFAULT_LINK_OVER_DX  # dx = 1 unless a test says otherwise
@@ -400,3 +401,82 @@ ONES = np.ones(3)
 def test_bad_input_names_the_argument(call, name):
     with pytest.raises(ValueError, match=f"^{name}: "):
         call()
+
+
+# ------------------------------------------------------------------- the edge of a sheet
+
+
+def _sheet_plane():
+    return Plane(np.zeros(3), np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+
+
+def _lattice(dx, lo, hi):
+    axes = [np.arange(a + 0.5 * dx, b, dx) for a, b in zip(lo, hi)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+
+
+def test_sheet_edge_of_a_flat_disk_is_its_radius_in_every_bin():
+    dx, r0 = 1e-4, 3e-3
+    p = _lattice(dx, (-r0, -dx, -r0), (r0, dx, r0))
+    p = p[np.hypot(p[:, 0], p[:, 2]) <= r0]
+    edges = np.radians(np.arange(-180, 181, 10))
+    r = spray.sheet_edge(p, _sheet_plane(), edges)
+    assert r.shape == (36,)
+    assert np.all(np.abs(r - r0) <= dx)
+
+
+def test_sheet_edge_leaves_empty_bins_nan():
+    p = np.array([[1e-3, 0.0, 1e-4], [2e-3, 0.0, 0.0]])  # both at φ ≈ 0 (the first at 5.7°)
+    r = spray.sheet_edge(p, _sheet_plane(), np.radians([-10.0, 10.0, 20.0]))
+    assert r[0] == pytest.approx(2e-3) and np.isnan(r[1])
+
+
+def test_link_closure_finds_where_a_leaf_turns_into_a_stream():
+    # A leaf in the x-z plane (half-width 10 dx, 40 dx long, 2 dx thick) feeding a round
+    # stream of radius 3 dx: the sheet ends where the leaf does, at s = 40 dx.
+    dx = 1e-4
+    leaf = _lattice(dx, (0, -dx, -10 * dx), (40 * dx, dx, 10 * dx))
+    leaf = leaf[np.abs(leaf[:, 2]) <= 10 * dx * np.sqrt(np.clip(1 - ((leaf[:, 0] - 20 * dx) / (20 * dx)) ** 2, 0, 1))]
+    stream = _lattice(dx, (40 * dx, -3 * dx, -3 * dx), (80 * dx, 3 * dx, 3 * dx))
+    stream = stream[np.hypot(stream[:, 1], stream[:, 2]) <= 3 * dx]
+    end, w, t, s = spray.link_closure(np.vstack([leaf, stream]), _sheet_plane(), dx)
+    assert abs(end - 40 * dx) <= 2 * dx, end / dx
+    assert w.max() == pytest.approx(10 * dx, abs=dx) and len(s) == len(w) == len(t) == 40
+
+
+def test_link_closure_of_an_open_sheet_is_nan():
+    dx = 1e-4
+    disk = _lattice(dx, (0, -dx, -30 * dx), (30 * dx, dx, 30 * dx))
+    disk = disk[np.hypot(disk[:, 0], disk[:, 2]) <= 30 * dx]
+    assert np.isnan(spray.link_closure(disk, _sheet_plane(), dx)[0])
+
+
+def test_taylor_rim_is_where_the_culick_speed_equals_the_sheet_speed():
+    theta, we = math.radians(30), 4.0
+    assert taylor_rim(0.0, we, theta) == pytest.approx(we * 0.125 / (2 * (1 - math.cos(theta)) ** 2))
+    assert taylor_rim(0.0, we, theta) == pytest.approx(13.93, abs=0.01)
+    # h/R_j = hasson_peck(φ) / (r/R_j) at the rim; V_TC = V ⇔ 2σ/(ρ h) = V² ⇔ h/R_j = 2/We.
+    phi = np.radians([0.0, 30.0, 60.0, 90.0, 150.0])
+    h_over_r = hasson_peck(phi, theta) / taylor_rim(phi, we, theta)
+    assert np.allclose(h_over_r, 2 / we)
+
+
+def test_elongation_tells_rods_from_balls_and_discs():
+    rod = capsule((0, 0, 0), (30, 0, 0), 3.0)  # length 36, diameter 6: a ligament
+    b = ball((100, 0, 0), 6.0)
+    disc = lattice((0, 100, 0), 12, lambda g: (np.hypot(g[:, 0], g[:, 2]) <= 12) & (np.abs(g[:, 1] - 100) <= 1))
+    single = np.array([[200.0, 200.0, 200.0]])
+    p = np.vstack([rod, b, disc, single])
+    d = drops(p, np.ones(len(p)), LINK)
+    by_size = {int(n): e for n, e in zip(d["n_particles"], d["elongation"])}
+    assert by_size[len(rod)] >= spray.LIGAMENT_ELONGATION
+    # The solid capsule's second moments: a cylinder (radius a, length c) and two hemispheres.
+    a, c = 3.0, 30.0
+    axial = math.pi * a**2 * c * c**2 / 12 + 2 * (
+        c**2 / 4 * (2 / 3 * math.pi * a**3) + c * math.pi * a**4 / 4 + 2 * math.pi * a**5 / 15
+    )
+    across = math.pi * a**2 * c * a**2 / 4 + 4 * math.pi * a**5 / 15
+    assert by_size[len(rod)] == pytest.approx(math.sqrt(axial / across), rel=0.03)  # 6.64
+    assert by_size[len(b)] == pytest.approx(1.0, abs=0.05)
+    assert by_size[len(disc)] == pytest.approx(1.0, abs=0.05)
+    assert by_size[1] == 1.0

@@ -152,3 +152,73 @@ def sweep_plot(table, x, y, path, hue=None, title="", logx=False, logy=False, xl
     _save(fig, path)
     plt.close(fig)
     return path
+
+
+def spray_figure(section, rows, frame, plane, path, title="", taylor=None):
+    """PNG of a run's spray (``spray.png``): the resolved drops' number and volume
+    distributions over the window with their gamma and Rosin–Rammler fits, and the face-on
+    view of the last frame's post-impingement liquid in the sheet plane with the intact
+    sheet's mean edge r(φ) over the window (and ``taylor``: (φ, r) of Taylor's rim, when the
+    scene has one). ``section`` and ``rows`` are :func:`sphjet.analysis.spray.analyse_run`'s.
+    Written atomically."""
+    from scipy import stats
+
+    from ._core import POST_IMPINGEMENT
+    from .analysis import spray
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5), constrained_layout=True)
+    col = {name: i for i, name in enumerate(spray.DROP_COLUMNS)}
+    t_min, t_max = section["window"]
+    sel = (rows[:, col["time"]] >= t_min) & (rows[:, col["time"]] <= t_max * (1 + 1e-12)) & (rows[:, col["intact"]] == 0)
+    sel &= rows[:, col["n_particles"]] >= section["min_particles"]
+    d = rows[sel, col["diameter"]] * 1e3
+    v = rows[sel, col["volume"]]
+    ax_n, ax_v, ax_f = axes
+    if len(d) >= 2 and np.ptp(d) > 0:
+        edges = np.linspace(0.0, d.max() * 1.05, 25)
+        ax_n.hist(d, bins=edges, density=True, color="tab:blue", alpha=0.6, label=f"{len(d)} resolved drops")
+        a, s = spray.fit_gamma(d)
+        grid = np.linspace(edges[1] * 0.1, edges[-1], 200)
+        ax_n.plot(grid, stats.gamma.pdf(grid, a, scale=s), "k-", label=f"gamma fit (shape {a:.1f})")
+        ax_v.hist(d, bins=edges, weights=v / v.sum() / np.diff(edges)[0], color="tab:orange", alpha=0.6, label="volume")
+        rr = section.get("drops", {}).get("rosin_rammler")
+        if rr:
+            x, q = rr["X"] * 1e3, rr["q"]
+            ax_v.plot(grid, q / x * (grid / x) ** (q - 1) * np.exp(-((grid / x) ** q)), "k-", label=f"Rosin–Rammler X = {x:.2f} mm, q = {q:.1f}")
+        d32 = section.get("drops", {}).get("D32")
+        if d32:
+            for ax in (ax_n, ax_v):
+                ax.axvline(d32 * 1e3, color="tab:red", ls="--", lw=1, label=f"D32 = {d32 * 1e3:.2f} mm")
+    else:
+        for ax in (ax_n, ax_v):
+            ax.text(0.5, 0.5, "fewer than 2 resolved drops", ha="center", va="center", transform=ax.transAxes)
+    dx_mm = section["dx"] * 1e3
+    for ax, what in ((ax_n, "number"), (ax_v, "volume")):
+        ax.axvline(3 * dx_mm, color="grey", ls=":", lw=1, label="3 Δx")
+        ax.set_xlabel("drop diameter (mm)")
+        ax.set_ylabel(f"{what} density (1/mm)")
+        ax.legend(fontsize=8)
+    ax_n.set_title(f"drops of at least {section['min_particles']} particles, {t_min * 1e3:.1f}-{t_max * 1e3:.1f} ms")
+    ax_v.set_title("volume-weighted")
+    pd_ = frame.point_data
+    keep = (np.asarray(pd_["kind"]).ravel() == 0) & ((np.asarray(pd_["flags"]).ravel() & POST_IMPINGEMENT) > 0)
+    p = np.asarray(frame.points, dtype=float)[keep] - plane.centre
+    ax_f.scatter(p @ plane.e1 * 1e3, p @ plane.e2 * 1e3, s=0.4, c="tab:blue", linewidths=0, alpha=0.5)
+    edge = section.get("edge")
+    if edge:
+        phi = np.radians(edge["phi_deg"])
+        r = np.array([np.nan if x is None else x for x in edge["radius_mean"]]) * 1e3
+        ax_f.plot(r * np.cos(phi), r * np.sin(phi), "k.-", lw=1, label="intact sheet's edge (mean)")
+    if taylor is not None:
+        phi, r = taylor
+        ax_f.plot(r * np.cos(phi) * 1e3, r * np.sin(phi) * 1e3, "r--", lw=1, label="Taylor's rim")
+    ax_f.set_aspect("equal")
+    ax_f.set_xlabel("along the sheet, e1 (mm)")
+    ax_f.set_ylabel("across, e2 (mm)")
+    ax_f.set_title("sheet plane, last frame")
+    ax_f.legend(fontsize=8, loc="upper left")
+    if title:
+        fig.suptitle(title)
+    _save(fig, path)
+    plt.close(fig)

@@ -2,7 +2,8 @@
 that lives in Python: ``sphjet run`` (the console script) and ``Simulation.run(out=...)`` both
 call ``post_process``, so both leave the same folder. For runs with flux probes (the
 impinging jets): the sheet diagnostics (``summary.json`` gains a ``jets`` section), the spray
-(a ``spray`` section and ``drops.npy``, ``sphjet.analysis.spray.analyse_run``), the two
+(a ``spray`` section, ``drops.npy`` and ``spray.png``, ``sphjet.analysis.spray.analyse_run``;
+for a scene with a Weber number also a ``closed_sheet`` section), the two
 views as ``views.png`` and their animation over the run's frames as ``views.gif``."""
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -22,22 +24,38 @@ def post_process(out_dir: str | os.PathLike) -> None:
         _post_process_jets(out_dir)
 
 
-def _spray(out_dir: Path) -> dict:
-    """The spray section (``sphjet.analysis.spray.analyse_run``) and drops.npy, written
-    atomically; a failure is reported in the section, not raised, so the jets diagnostics stay."""
-    from .analysis import spray
+def _spray(out_dir: Path, jets_result: dict, summary: dict) -> tuple[dict, dict | None]:
+    """The spray section (``sphjet.analysis.spray.analyse_run``, in the fitted sheet plane),
+    drops.npy and spray.png, written atomically, and for a scene with a Weber number the
+    closed-sheet section (``analyse_closed_sheet``: the sheet's outline against Taylor's rim).
+    A failure is reported in the section, not raised, so the jets diagnostics stay."""
+    from .analysis import jets, spray
+    from .io import read_last_frame
+    from .plots import spray_figure
 
+    closed = None
     try:
-        section, rows = spray.analyse_run(out_dir)
+        centre = np.zeros(3)
+        normal = jets_result.get("sheet_normal", [0.0, 1.0, 0.0])
+        plane = jets.plane_from_normal(centre, normal)
+        section, rows = spray.analyse_run(out_dir, plane=plane)
+        tmp = out_dir / ".drops.npy.tmp"
+        with open(tmp, "wb") as f:
+            np.save(f, rows)
+        os.replace(tmp, out_dir / "drops.npy")
+        section["file"] = "drops.npy"
+        taylor = None
+        if "weber" in tomllib.loads((out_dir / "scene.toml").read_text()):
+            closed = spray.analyse_closed_sheet(out_dir)
+            phi = np.radians(np.linspace(-90.0, 90.0, 181))
+            taylor = (phi, closed["jet_radius"] * jets.taylor_rim(phi, closed["weber"], np.radians(30.0)))
+        title = f"{summary['scene']}, dx = {section['dx'] * 1e3:g} mm"
+        spray_figure(section, rows, read_last_frame(out_dir), plane, out_dir / "spray.png", title=title, taylor=taylor)
+        section["picture"] = "spray.png"
     except Exception as e:  # reported in summary.json and on stderr
         print(f"sphjet: spray diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
-        return {"error": f"{type(e).__name__}: {e}"}
-    tmp = out_dir / ".drops.npy.tmp"
-    with open(tmp, "wb") as f:
-        np.save(f, rows)
-    os.replace(tmp, out_dir / "drops.npy")
-    section["file"] = "drops.npy"
-    return section
+        return {"error": f"{type(e).__name__}: {e}"}, closed
+    return section, closed
 
 
 def _post_process_jets(out_dir: Path) -> None:
@@ -48,7 +66,9 @@ def _post_process_jets(out_dir: Path) -> None:
     result = jets.analyse(out_dir)
     summary = json.loads(summary_path.read_text())
     summary["jets"] = result
-    summary["spray"] = _spray(out_dir)
+    summary["spray"], closed = _spray(out_dir, result, summary)
+    if closed is not None:
+        summary["closed_sheet"] = closed
     tmp = summary_path.with_name(".summary.json.tmp")
     tmp.write_text(json.dumps(summary, indent=2))
     os.replace(tmp, summary_path)

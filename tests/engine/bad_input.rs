@@ -612,3 +612,29 @@ fn symmetry_plane_errors_are_named() {
     let (f, _) = input_error(Simulation::<2>::with_particles(s, &added), "fluid beyond the plane");
     assert!(f == "symmetry.0.position" || f.starts_with("fluid"), "{f}");
 }
+
+#[test]
+fn weber_sets_the_jet_speed_and_bad_weber_numbers_name_their_key() {
+    // V = sqrt(We σ / (ρ0 R_j)) on the nozzles' radius.
+    let s = Scene::load("closed-rim-jets", &set("weber", "8")).expect("closed-rim-jets at We = 8");
+    let v = (8.0 * 0.0728 / (998.2 * 0.001_f64)).sqrt();
+    assert!((s.jet_speed.unwrap() - v).abs() < 1e-12 * v, "{:?} against {v}", s.jet_speed);
+    // A run's scene.toml holds both keys; it loads back to the same scene.
+    assert_eq!(Scene::parse("scene.toml", &s.to_toml(), &[]).expect("round trip"), s);
+    for (k, v, field) in [
+        ("weber", "0", "weber"),
+        ("weber", "-4", "weber"),
+        ("weber", "nan", "weber"),
+        ("sigma", "0", "weber"),
+        ("sigma", "-1", "fluid.surface_tension"),
+        ("jet_speed", "1.0", "jet_speed"),
+        ("nozzle.1.speed", "2.0", "nozzle.1.speed"),
+        ("nozzle.1.diameter", "0.003", "nozzle.1.diameter"),
+    ] {
+        let (f, m) = override_err("closed-rim-jets", k, v);
+        assert_eq!(f, field, "--set {k}={v}: {m}");
+    }
+    // A scene without nozzles has no jet radius.
+    let (f, m) = input_error(Scene::load("laplace-2d", &set("weber", "4")), "laplace-2d --set weber=4");
+    assert_eq!(f, "weber", "{m}");
+}

@@ -30,6 +30,13 @@ def hasson_peck(phi, half_angle):
     return np.sin(half_angle) ** 3 / (1.0 - np.cos(phi) * np.cos(half_angle)) ** 2
 
 
+def taylor_rim(phi, weber, half_angle):
+    """Taylor (1960)'s closed rim, r / R_j = We sin³θ / (2 (1 − cos φ cos θ)²): where the sheet's
+    Taylor–Culick speed sqrt(2σ/(ρh)) equals its speed V, with Hasson & Peck's thickness h;
+    We = ρ V² R_j / σ on the jet radius. A thin-sheet law: it holds where r ≫ h."""
+    return 0.5 * weber * hasson_peck(phi, half_angle)
+
+
 def ibrahim_przekwas_beta(half_angle: float) -> float:
     """β of Ibrahim & Przekwas (1991): cos θ = (e^β + 1)/(e^β − 1) / (1 + π²/β²), by bisection."""
 
@@ -102,13 +109,20 @@ def fit_plane(points, weights=None, centre=None) -> Plane:
         if abs(n[axis]) > 1e-9:
             n = n if n[axis] > 0 else -n
             break
+    return plane_from_normal(c, n, fallback_e1=vecs[:, 2])
+
+
+def plane_from_normal(centre, normal, fallback_e1=(0.0, 0.0, 1.0)) -> Plane:
+    """The :class:`Plane` through ``centre`` with unit ``normal``: e1 the projection of +x on
+    it (``fallback_e1`` when the normal is along x)."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
     x = np.array([1.0, 0.0, 0.0])
     e1 = x - (x @ n) * n
     if np.linalg.norm(e1) < 1e-9:
-        e1 = vecs[:, 2]
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(n, e1)
-    return Plane(np.asarray(c, float), n, e1, e2)
+        e1 = np.asarray(fallback_e1, dtype=float)
+    e1 = e1 / np.linalg.norm(e1)
+    return Plane(np.asarray(centre, float), n, e1, np.cross(n, e1))
 
 
 def select_crossings(crossings, radius, t_min=-np.inf, t_max=np.inf):

@@ -33,10 +33,13 @@ from scipy.special import digamma
 
 from .._core import POST_IMPINGEMENT
 from ..io import read_frames
+from .jets import Plane, bin_average, taylor_rim
 
 __all__ = [
     "DEFAULT_LINK_OVER_DX",
     "DROP_COLUMNS",
+    "LIGAMENT_ELONGATION",
+    "analyse_closed_sheet",
     "analyse_run",
     "components",
     "drops",
@@ -44,6 +47,8 @@ __all__ = [
     "fit_rosin_rammler",
     "frame_drops",
     "histogram",
+    "link_closure",
+    "sheet_edge",
     "statistics",
 ]
 
@@ -60,6 +65,10 @@ __all__ = [
 # drops) and makes the pair search slower (pairs grow as link^dim); a smaller one, near or
 # below 1.1 Δx, breaks stretched ligaments and disordered surfaces into spurious small drops.
 DEFAULT_LINK_OVER_DX = 1.5
+
+# A drop is a ligament when its elongation (see :func:`drops`) is at least this: a rod at least
+# 2.6 diameters long.
+LIGAMENT_ELONGATION = 3.0
 
 
 # --------------------------------------------------------------------------------- checks
@@ -145,6 +154,22 @@ def components(positions, link):
     return _components(p, _link(link))[0]
 
 
+def _elongation(d, v, labels, volume):
+    """sqrt(λ1/λ2) of each component's volume-weighted gyration tensor (λ1 ≥ λ2 its two largest
+    eigenvalues; ``d`` the particles' offsets from their component's centroid): 1 for a ball
+    or a flat disc, 2 L / (√3 D) for a rod of length L and diameter D (3 at L = 2.6 D); 1 for a
+    component of one particle."""
+    m, dim = len(volume), d.shape[1]
+    g = np.empty((m, dim, dim))
+    for a in range(dim):
+        for b in range(a, dim):
+            g[:, a, b] = g[:, b, a] = np.bincount(labels, weights=v * d[:, a] * d[:, b], minlength=m) / volume
+    lam = np.linalg.eigvalsh(g)  # ascending
+    top, second = lam[:, -1], lam[:, -2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(second > 1e-12 * np.maximum(top, 1e-300), np.sqrt(top / second), np.where(top > 0, np.inf, 1.0))
+
+
 def drops(positions, volumes, link, velocities=None):
     """The drops (connected components) of a set of liquid particles, largest volume first.
 
@@ -162,7 +187,10 @@ def drops(positions, volumes, link, velocities=None):
     ``n_particles`` (int), ``volume`` (sum of particle volumes), ``diameter``
     (volume-equivalent: (6V/π)^(1/3) in 3-D, (4A/π)^(1/2) in 2-D), ``centroid`` ((n, dim),
     volume-weighted), ``velocity`` ((n, dim), volume-weighted mean; only when
-    ``velocities`` is given) and ``label`` (the drop's label in :func:`components`).
+    ``velocities`` is given), ``elongation`` (sqrt(λ1/λ2) of the volume-weighted gyration
+    tensor: 1 for a ball or a disc, about 2 L/(√3 D) for a rod of length L and diameter D; a
+    ligament is a drop of elongation ≥ ``LIGAMENT_ELONGATION``) and ``label`` (the drop's
+    label in :func:`components`).
     """
     p = _positions(positions)
     n, dim = p.shape
@@ -189,17 +217,76 @@ def drops(positions, volumes, link, velocities=None):
             / (volume[:, None])
         )
 
+    centroid = weighted_mean(p)
     order = np.argsort(-volume, kind="stable")
     out = {
         "n_particles": counts[order],
         "volume": volume[order],
         "diameter": _diameter(volume[order], dim),
-        "centroid": weighted_mean(p)[order],
+        "centroid": centroid[order],
+        "elongation": _elongation(p - centroid[labels], v, labels, volume)[order],
     }
     if u is not None:
         out["velocity"] = weighted_mean(u)[order]
     out["label"] = order.astype(np.intp)
     return out
+
+
+# --------------------------------------------------------------------------- sheet edge
+
+
+def _in_plane(points, plane):
+    """(s, w, t): the coordinates of points along the plane's e1 and e2 and its normal."""
+    p = _positions(points) - np.asarray(plane.centre, dtype=float)
+    return p @ plane.e1, p @ plane.e2, p @ plane.normal
+
+
+def sheet_edge(points, plane, phi_edges):
+    """The edge r(φ) of a sheet: in each azimuth bin of the sheet plane (``phi_edges``,
+    radians, from ``plane.e1`` toward ``plane.e2``), the largest in-plane distance from
+    ``plane.centre`` of the given particles (the outer side of the rim); NaN where a bin is
+    empty. ``plane`` is a :class:`sphjet.analysis.jets.Plane`."""
+    s, w, _ = _in_plane(points, plane)
+    edges = np.asarray(phi_edges, dtype=float)
+    r = np.hypot(s, w)
+    k = np.digitize(np.arctan2(w, s), edges) - 1
+    out = np.full(len(edges) - 1, np.nan)
+    inside = (k >= 0) & (k < len(out))
+    np.fmax.at(out, k[inside], r[inside])
+    return out
+
+
+def link_closure(points, plane, dx):
+    """Where a closed sheet ends: the distance along ``plane.e1`` at which its two rims meet.
+
+    The particles are cut into slabs 2 dx thick across e1 (s ≥ 0). In each slab the sheet's
+    half-width w (largest |coordinate along e2|) and half-thickness t (largest |coordinate
+    along the normal|) are taken. The sheet starts at the first slab where w > 1.2 t (a
+    cross-section wider in the plane than across it, by more than a slab's noise) and ends at
+    the first slab after it where w ≤ t: there the cross-section is no longer a sheet in this
+    plane (a merged stream, or the next link of a fluid chain, which lies across it). Returns
+    (s_end, w(s), t(s), slab centres), s_end NaN when there is no sheet or it never narrows so
+    (an open rim, or a sheet that leaves the particles given)."""
+    s, w, t = _in_plane(points, plane)
+    keep = s >= 0
+    s, w, t = s[keep], np.abs(w[keep]), np.abs(t[keep])
+    if len(s) == 0:
+        return math.nan, np.zeros(0), np.zeros(0), np.zeros(0)
+    width = 2.0 * dx
+    k = (s // width).astype(np.intp)
+    n = int(k.max()) + 1
+    half_w = np.full(n, np.nan)
+    half_t = np.full(n, np.nan)
+    np.fmax.at(half_w, k, w)
+    np.fmax.at(half_t, k, t)
+    centres = (np.arange(n) + 0.5) * width
+    wide = np.flatnonzero(half_w > 1.2 * half_t)
+    if len(wide) == 0:
+        return math.nan, half_w, half_t, centres
+    start = int(wide[0])
+    past = np.flatnonzero(half_w[start:] <= half_t[start:])
+    end = float(centres[start + past[0]]) if len(past) else math.nan
+    return end, half_w, half_t, centres
 
 
 # ------------------------------------------------------------------------------ statistics
@@ -387,18 +474,15 @@ def fit_gamma(diameters, weights=None):
 #: Columns of drops.npy: one row per drop per output frame (post-impingement liquid only);
 #: ``intact`` is 1 for the intact sheet, the drop that holds the particle nearest the
 #: impingement point.
-DROP_COLUMNS = ("time", "n_particles", "volume", "diameter", "x", "y", "z", "vx", "vy", "vz", "intact")
+DROP_COLUMNS = ("time", "n_particles", "volume", "diameter", "x", "y", "z", "vx", "vy", "vz", "intact", "elongation")
 
 
-def frame_drops(frame, link, centre):
-    """The drops of one output frame (a ``meshio.Mesh`` of a run): its post-impingement fluid
-    particles, volumes m/ρ. Returns (drops dict, index of the intact sheet, breakup length: the
-    largest distance from ``centre`` of an intact-sheet particle), or (None, None, nan) when the
-    frame holds no post-impingement liquid."""
+def _frame_drops(frame, link, centre):
+    """:func:`frame_drops`, and the intact sheet's particle positions as a fourth item."""
     pd_ = frame.point_data
     keep = (pd_["kind"].ravel() == 0) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
     if not keep.any():
-        return None, None, math.nan
+        return None, None, math.nan, None
     x = np.asarray(frame.points, dtype=float)[keep]
     vol = pd_["mass"].ravel()[keep] / pd_["density"].ravel()[keep]
     v = np.asarray(pd_["velocity"], dtype=float).reshape(len(keep), -1)[keep]
@@ -407,30 +491,45 @@ def frame_drops(frame, link, centre):
     r = np.linalg.norm(x - np.asarray(centre, dtype=float), axis=1)
     sheet_label = labels[np.argmin(r)]
     intact = int(np.flatnonzero(d["label"] == sheet_label)[0])
-    return d, intact, float(r[labels == sheet_label].max())
+    on_sheet = labels == sheet_label
+    return d, intact, float(r[on_sheet].max()), x[on_sheet]
 
 
-def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, window=None):
+def frame_drops(frame, link, centre):
+    """The drops of one output frame (a ``meshio.Mesh`` of a run): its post-impingement fluid
+    particles, volumes m/ρ. Returns (drops dict, index of the intact sheet, breakup length: the
+    largest distance from ``centre`` of an intact-sheet particle), or (None, None, nan) when the
+    frame holds no post-impingement liquid."""
+    return _frame_drops(frame, link, centre)[:3]
+
+
+def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, window=None, plane=None):
     """The spray of a jets run's output folder, over its frames: (summary dict, drops.npy rows).
 
     The summary holds the link length, the window (default: the last 40 % of the run, as the
-    jets diagnostics), the breakup length of the intact sheet (mean, spread, per frame) and the
-    size statistics of the other drops pooled over the window's frames (:func:`statistics`),
-    with a Rosin–Rammler fit when at least 10 drops are resolved. The drop sizes are in units
-    the resolution sets: a drop of a few Δx is resolution, not physics (``resolved_min_diameter``
-    and ``dx`` are given to compare)."""
+    jets diagnostics), the breakup length of the intact sheet (mean, spread, per frame), the
+    intact sheet's edge r(φ) in ``plane`` (a :class:`sphjet.analysis.jets.Plane`; default the
+    x-z plane through the probe centre, e1 = +x: the built-in jets' sheet) in 10° bins, mean
+    and spread over the window, the ligaments (resolved drops of elongation ≥
+    ``LIGAMENT_ELONGATION``) per frame, and the size statistics of the other drops pooled over
+    the window's frames (:func:`statistics`), with a Rosin–Rammler fit when at least 10 drops
+    are resolved. The drop sizes are in units the resolution sets: a drop of a few Δx is
+    resolution, not physics (``resolved_min_diameter`` and ``dx`` are given to compare)."""
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
     scene = tomllib.loads((out_dir / "scene.toml").read_text())
     dx = float(summary["dx"])
     link = link_over_dx * dx
     centre = scene["probes"]["centre"]
+    if plane is None:
+        plane = Plane(np.asarray(centre, float), np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    phi_edges = np.radians(np.arange(-180.0, 180.1, 10.0))
     t_end = float(summary["time"])
     t_min, t_max = window or (0.6 * t_end, t_end)
-    rows, breakup = [], []
+    rows, breakup, edges, ligaments = [], [], [], []
     pooled = {"diameter": [], "volume": [], "n_particles": []}
     for t, frame in read_frames(out_dir):
-        d, intact, length = frame_drops(frame, link, centre)
+        d, intact, length, sheet = _frame_drops(frame, link, centre)
         if d is None:
             continue
         n = len(d["volume"])
@@ -438,12 +537,14 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
         flag[intact] = 1.0
         rows.append(
             np.column_stack(
-                [np.full(n, t), d["n_particles"], d["volume"], d["diameter"], d["centroid"], d["velocity"], flag]
+                [np.full(n, t), d["n_particles"], d["volume"], d["diameter"], d["centroid"], d["velocity"], flag, d["elongation"]]
             )
         )
         if t_min <= t <= t_max * (1 + 1e-12):
             breakup.append((t, length))
+            edges.append(sheet_edge(sheet, plane, phi_edges))
             others = np.arange(n) != intact
+            ligaments.append(int(np.count_nonzero(others & (d["n_particles"] >= min_particles) & (d["elongation"] >= LIGAMENT_ELONGATION))))
             for k, parts in pooled.items():
                 parts.append(d[k][others])
     table = np.vstack(rows) if rows else np.zeros((0, len(DROP_COLUMNS)))
@@ -463,6 +564,18 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
             "std": float(lengths.std()),
             "per_frame": [[float(t), float(b)] for t, b in breakup],
         }
+        r = np.array(edges)
+        seen = np.isfinite(r).any(axis=0)
+        with np.errstate(invalid="ignore"):
+            mean = np.where(seen, np.nanmean(np.where(seen, r, 0.0), axis=0), np.nan)
+            std = np.where(seen, np.nanstd(np.where(seen, r, 0.0), axis=0), np.nan)
+        result["edge"] = {
+            "plane_normal": np.asarray(plane.normal, float).tolist(),
+            "phi_deg": np.degrees(0.5 * (phi_edges[1:] + phi_edges[:-1])).tolist(),
+            "radius_mean": [None if not math.isfinite(x) else float(x) for x in mean],
+            "radius_std": [None if not math.isfinite(x) else float(x) for x in std],
+        }
+        result["ligaments"] = {"elongation_at_least": LIGAMENT_ELONGATION, "per_frame": float(np.mean(ligaments))}
         diam, vol, cnt = (np.concatenate(pooled[k]) for k in ("diameter", "volume", "n_particles"))
         stats_ = statistics(diam, vol, cnt, min_particles=min_particles) if len(diam) else statistics(np.zeros(0))
         # NaN (no resolved drop) as null, as summary.json writes non-finite values.
@@ -476,3 +589,60 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
             x_rr, q_rr = fit_rosin_rammler(diam[resolved], vol[resolved])
             result["drops"]["rosin_rammler"] = {"X": float(x_rr), "q": float(q_rr)}
     return result, table
+
+
+def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=math.radians(30)):
+    """A closed-rim sheet of a run of two equal jets (``closed-rim-jets``) against Taylor's rim.
+
+    In each frame of the window (default: the last 40 % of the run), the intact sheet (as in
+    :func:`frame_drops`) is cut where its rims meet (:func:`link_closure`, in the plane normal
+    to the jets' plane and through their bisector: normal +y, e1 = +x, e2 = +z), and the edge
+    of the part upstream of that point is taken in φ bins (:func:`sheet_edge`). Returns the
+    closure distance per frame (NaN where the sheet did not close) and its mean and spread over
+    the closed frames, the mean edge per bin of the closed frames, and both over the jet radius
+    beside :func:`sphjet.analysis.jets.taylor_rim` (averaged over each bin).
+    """
+    out_dir = Path(out_dir)
+    summary = json.loads((out_dir / "summary.json").read_text())
+    scene = tomllib.loads((out_dir / "scene.toml").read_text())
+    dx = float(summary["dx"])
+    r_j = 0.5 * float(summary["nozzles"][0]["diameter"])
+    weber = float(scene["weber"])
+    centre = np.asarray(scene["probes"]["centre"], dtype=float)
+    plane = Plane(centre, np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    t_end = float(summary["time"])
+    t_min, t_max = window or (0.6 * t_end, t_end)
+    edges = np.radians(np.arange(-90.0, 90.0 + 0.5 * phi_step_deg, phi_step_deg))
+    link = DEFAULT_LINK_OVER_DX * dx
+    closures, outlines = [], []
+    for t, frame in read_frames(out_dir):
+        if not t_min <= t <= t_max * (1 + 1e-12):
+            continue
+        sheet = _frame_drops(frame, link, centre)[3]
+        if sheet is None:
+            continue
+        end, _, _, _ = link_closure(sheet, plane, dx)
+        closures.append((float(t), end))
+        if math.isfinite(end):  # an open or broken sheet has no closed outline to compare
+            outlines.append(sheet_edge(sheet[(sheet - centre) @ plane.e1 <= end], plane, edges))
+    phi = 0.5 * (edges[1:] + edges[:-1])
+    ends = np.array([c[1] for c in closures])
+    finite = ends[np.isfinite(ends)]
+    edge = np.nanmean(np.array(outlines), axis=0) if outlines else np.full(len(phi), np.nan)
+    taylor = bin_average(lambda p: taylor_rim(p, weber, half_angle), phi)
+    return {
+        "weber": weber,
+        "dx": dx,
+        "jet_radius": r_j,
+        "jet_radius_over_dx": r_j / dx,
+        "window": [t_min, t_max],
+        "frames": len(closures),
+        "closure_per_frame": closures,
+        "closure_over_Rj": {"mean": float(finite.mean() / r_j) if len(finite) else None,
+                            "std": float(finite.std() / r_j) if len(finite) else None,
+                            "frames_closed": int(len(finite))},
+        "taylor_closure_over_Rj": float(taylor_rim(0.0, weber, half_angle)),
+        "phi_deg": np.degrees(phi).tolist(),
+        "edge_over_Rj": [None if not math.isfinite(v) else float(v) for v in edge / r_j],
+        "taylor_over_Rj": taylor.tolist(),
+    }
