@@ -187,15 +187,41 @@ def test_short_low_resolution_run_of_the_scene(run_cli, tmp_path):
     assert "error" not in spray, spray
     rows = np.load(out / "drops.npy")
     assert rows.shape[1] == len(spray["columns"]) == 12
+    intact = rows[:, spray["columns"].index("intact")] == 1
     times = np.unique(rows[:, 0])
-    assert np.all(np.isin(rows[rows[:, -1] == 1, 0], times)) and (rows[:, -1] == 1).sum() == len(times)
+    assert np.all(np.isin(rows[intact, 0], times)) and intact.sum() == len(times)
     # The intact sheet holds most of the post-impingement liquid and reaches beyond the
     # impingement region; every drop's volume is a sum of particle volumes (about dx³ each).
     for t in times:
-        frame = rows[rows[:, 0] == t]
-        assert frame[frame[:, -1] == 1, 2][0] >= 0.5 * frame[:, 2].sum()
+        here = rows[:, 0] == t
+        assert rows[here & intact, 2][0] >= 0.5 * rows[here, 2].sum()
     assert 0 < spray["breakup_length"]["mean"] < 0.05
     assert abs(rows[:, 2] / rows[:, 1] / 0.0005**3 - 1).max() < 0.2
+    assert np.all(rows[:, spray["columns"].index("elongation")] >= 1.0)
+    # The sheet's edge downstream (φ = ±5°) reaches beyond the impingement region and no
+    # farther than the breakup length; spray.png is drawn.
+    edge = dict(zip(spray["edge"]["phi_deg"], spray["edge"]["radius_mean"]))
+    assert 0.002 < edge[5.0] <= spray["breakup_length"]["mean"] * (1 + 1e-9)
+    assert spray["ligaments"]["per_frame"] >= 0
+    assert (out / "spray.png").stat().st_size > 10_000 and spray["picture"] == "spray.png"
+
+
+def test_closed_rim_jets_report_their_sheet_against_taylor(run_cli, tmp_path):
+    # A coarse, short run with surface tension (R_j/Δx = 2.5): the measures exist and carry
+    # the scene's Weber number; their values are docs/spray.md's business (finer, longer runs).
+    out = tmp_path / "rim"
+    r = run_cli("run", "closed-rim-jets", "--out", str(out), "--set", "dx=0.0004", "--set", "weber=6", "--t-end", "0.03")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    c = summary["closed_sheet"]
+    assert c["weber"] == 6.0 and c["jet_radius_over_dx"] == pytest.approx(2.5)
+    assert c["taylor_closure_over_Rj"] == pytest.approx(6 * 0.125 / (2 * (1 - math.cos(math.radians(30))) ** 2))
+    assert len(c["phi_deg"]) == len(c["edge_over_Rj"]) == len(c["taylor_over_Rj"]) == 18
+    assert c["frames"] == len(c["closure_per_frame"]) > 0
+    # V = sqrt(We σ / (ρ0 R_j)) on every nozzle.
+    v = math.sqrt(6 * 0.0728 / (998.2 * 0.001))
+    assert all(n["speed"] == pytest.approx(v, rel=1e-12) for n in summary["nozzles"])
+    assert "error" not in summary["spray"] and (out / "spray.png").exists()
 
 
 def test_unequal_jets_sheet_follows_momentum_balance(run_cli, tmp_path):

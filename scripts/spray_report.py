@@ -1,0 +1,301 @@
+"""docs/spray.md: the closed-rim sheets of `closed-rim-jets` against Taylor's rim, and the spray
+of the impinging jets with surface tension.
+
+    python3 scripts/spray_report.py [--reuse-only]
+
+Runs `closed-rim-jets` at each (We, Δx) of MATRIX through this checkout's release binary
+(target/release/sphjet, else the console script) into out/spray-report/<name>, post-processes
+each folder (`sphjet.post.post_process`: summary.json's `closed_sheet` and `spray` sections,
+spray.png, views.png), and renders docs/spray.md with its pictures under docs/spray/. A
+finished run of the same command is reused (delete its folder to rerun); --reuse-only runs
+nothing and reports what is there. The jets' spray (σ = 0 against σ = 0.0728 N/m) is read from
+scripts/sigma_study.py's runs in out/jets-report, post-processed here when their spray.png is
+missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+PICS = DOCS / "spray"
+HALF_ANGLE = math.radians(30)
+
+# (We, Δx, t_end, outflow radius): R_j/Δx = 5 and 8 for d = 2 mm. The outflow is beyond the
+# sheets' measured ends (well short of Taylor's r(0) = 3.48 We R_j: see the report). The runs
+# are as long as the start-up needs: at R_j/Δx = 5 the first link's end settled after about
+# 95 ms at We = 4 and 40 ms at We = 8.
+MATRIX = [
+    (4.0, 0.0002, 0.16, 0.025),
+    (4.0, 0.000125, 0.12, 0.025),
+    (8.0, 0.0002, 0.1, 0.04),
+    (8.0, 0.000125, 0.08, 0.04),
+]
+# The same jets without surface tension at the coarse Δx (a control: what σ changes). `weber`
+# needs σ, so the control gives We = 4's jet speed instead.
+CONTROL = {"weber": 4.0, "dx": 0.0002, "t_end": 0.05}
+JETS_RUNS = ["sigma0_none_dx0.3mm", "sigma0.0728_none_dx0.3mm", "sigma0_yz_dx0.15mm", "sigma0.0728_yz_dx0.15mm"]
+
+
+def name_of(we, dx):
+    return f"we{we:g}_dx{dx * 1e3:g}mm"
+
+
+def jet_speed(we, sigma=0.0728, rho0=998.2, r_j=0.001):
+    return math.sqrt(we * sigma / (rho0 * r_j))
+
+
+def run(out, scene, overrides, reuse_only):
+    """Run (or reuse) one scene into ``out`` and post-process it; returns its summary or None."""
+    from sphjet.post import post_process
+
+    args = ["sphjet", "run", scene, "--out", str(out)] + [a for k, v in overrides.items() for a in ("--set", f"{k}={v}")]
+    cmd_file = out / "command.txt"
+    done = cmd_file.exists() and cmd_file.read_text() == " ".join(args) and (out / "summary.json").exists()
+    if not done:
+        if reuse_only:
+            print("not run (--reuse-only):", out.name, flush=True)
+            return None
+        if out.exists():
+            shutil.rmtree(out)
+        exe = ROOT / "target" / "release" / "sphjet"
+        print("$", " ".join(args), flush=True)
+        proc = subprocess.run([str(exe) if exe.exists() else "sphjet", *args[1:]], capture_output=True, text=True)
+        print(proc.stderr.strip()[-2000:], flush=True)
+        if not (out / "summary.json").exists():
+            return None
+        cmd_file.write_text(" ".join(args))
+    summary = json.loads((out / "summary.json").read_text())
+    if summary.get("status") == "completed" and "spray" not in summary:
+        post_process(out)
+        summary = json.loads((out / "summary.json").read_text())
+    return summary
+
+
+def views(out, path, title, weber=None):
+    """Face-on (x-z) and side (x-y) views of the last frame, with Taylor's rim on the first."""
+    from sphjet.analysis.jets import taylor_rim
+    from sphjet.io import read_last_frame
+    from sphjet.plots import _pyplot, _save
+
+    plt = _pyplot()
+    f = read_last_frame(out)
+    x = np.asarray(f.points)[np.asarray(f.point_data["kind"]).ravel() == 0] * 1e3
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), constrained_layout=True)
+    for ax, j, label in ((axes[0], 2, "z (mm): face-on, the sheet plane"), (axes[1], 1, "y (mm): edge-on, the jets' plane")):
+        ax.scatter(x[:, 0], x[:, j], s=0.3, c="tab:blue", linewidths=0)
+        ax.set_aspect("equal")
+        ax.set_xlim(-6, max(30.0, 1.05 * float(x[:, 0].max())))
+        ax.set_ylabel(label)
+    if weber is not None:
+        phi = np.linspace(-math.pi / 2, math.pi / 2, 200)
+        r = taylor_rim(phi, weber, HALF_ANGLE)  # in R_j = 1 mm
+        axes[0].plot(r * np.cos(phi), r * np.sin(phi), "r--", lw=1, label="Taylor's rim (1960)")
+        axes[0].legend(loc="upper right", fontsize=8)
+    axes[1].set_xlabel("x (mm)")
+    fig.suptitle(title)
+    _save(fig, path)
+    plt.close(fig)
+
+
+def fmt(v, spec=".2f"):
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
+
+
+def closed_row(rec):
+    c = rec["closed_sheet"]
+    phi = np.array(c["phi_deg"])
+    edge = np.array([np.nan if v is None else v for v in c["edge_over_Rj"]])
+    taylor = np.array(c["taylor_over_Rj"])
+    dev = np.abs(edge / taylor - 1)
+    thin = taylor >= 2.0  # where Taylor's rim lies beyond the jets' own width
+    mean = c["closure_over_Rj"]["mean"]
+    return {
+        "We": c["weber"],
+        "R_over_dx": c["jet_radius_over_dx"],
+        "closure": mean,
+        "closure_std": c["closure_over_Rj"]["std"],
+        "closed": f"{c['closure_over_Rj']['frames_closed']}/{c['frames']}",
+        "taylor": c["taylor_closure_over_Rj"],
+        "ratio": None if mean is None else mean / c["taylor_closure_over_Rj"],
+        "max_dev_90": float(np.nanmax(dev[np.abs(phi) <= 90])) if np.isfinite(dev).any() else None,
+        "max_dev_thin": float(np.nanmax(dev[thin])) if np.isfinite(dev[thin]).any() else None,
+        "thin_phi": float(np.max(np.abs(phi[thin]))) if thin.any() else None,
+    }
+
+
+def render(records, control, jets, machine):
+    lines = [
+        "# Spray: closed-rim sheets and the jets' drops",
+        "",
+        "Generated by `python3 scripts/spray_report.py` (issue 17); every figure here is a measurement of",
+        f"the runs it lists, on {machine}. The analysis is `sphjet.analysis.spray` (drops, the sheet's edge,",
+        "ligaments, the closed sheet's outline) and runs after every jets run (`summary.json` sections",
+        "`spray` and, for a scene with a Weber number, `closed_sheet`; `drops.npy`; `spray.png`).",
+        "",
+        "## Closed-rim sheets against Taylor (1960)",
+        "",
+        "`sphjet run closed-rim-jets --set weber=We`: two equal water jets (d = 2 mm, 60°, ρ = 998.2 kg/m³,",
+        "μ = 1.017 mPa s, σ = 0.0728 N/m, no gravity) at the jet speed the Weber number on the jet radius sets,",
+        "V = sqrt(We σ/(ρ R_j)): 0.54 m/s at We = 4, 0.76 m/s at We = 8. The scene simulates the yz quarter",
+        "(a closed sheet has no flapping to lose). Taylor's rim stands where the sheet's Taylor–Culick speed",
+        "equals its speed; with Hasson & Peck's thickness, r/R_j = We sin³α / (2 (1 − cos φ cos α)²), α = 30°:",
+        "3.48 We R_j downstream (φ = 0), We R_j at φ = 30°, 0.0625 We R_j at φ = 90°.",
+        "",
+        "**Measures** (`analyse_closed_sheet`, over the last 40 % of each run):",
+        "- the sheet's end (`link_closure`): along the jets' bisector (x), the post-impingement liquid",
+        "  connected to the impingement point is cut into slabs 2 Δx thick; the sheet starts at the first",
+        "  slab wider in the sheet plane (half-width w along z) than across it (half-thickness t along y) by",
+        "  20 %, and ends at the first slab after that where w ≤ t, where the cross-section turns into a",
+        "  stream or the next link of a chain, which lies across the sheet's plane;",
+        "- the edge r(φ) of the part upstream of that end (`sheet_edge`: the outermost particle in each",
+        "  10° bin), against Taylor's law averaged over the bin.",
+        "",
+        "| We | R_j/Δx | sheet end / R_j (mean ± sd) | frames closed | Taylor r(0)/R_j | ratio | max edge deviation, \\|φ\\| ≤ 90° | max deviation where Taylor's r ≥ 2 R_j | particles | wall time |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for rec in records:
+        if rec.get("closed_sheet") is None:
+            lines.append(f"| {rec['we']:g} | {0.001 / rec['dx']:g} | not run | | | | | | | |")
+            continue
+        r = closed_row(rec)
+        lines.append(
+            f"| {r['We']:g} | {r['R_over_dx']:g} | {fmt(r['closure'])} ± {fmt(r['closure_std'])} | {r['closed']} | "
+            f"{r['taylor']:.1f} | {fmt(r['ratio'])} | {fmt(r['max_dev_90'])} | {fmt(r['max_dev_thin'])} (\\|φ\\| ≤ {fmt(r['thin_phi'], '.0f')}°) | "
+            f"{rec['n_particles']} | {rec['wall_seconds']:.0f} s |"
+        )
+    lines += ["", "Pictures (last frame; face-on above with Taylor's rim, edge-on below):", ""]
+    for rec in records:
+        if rec.get("picture"):
+            lines.append(f"![We = {rec['we']:g}, R_j/Δx = {0.001 / rec['dx']:g}]({rec['picture']})")
+    if control:
+        lines += [
+            "",
+            f"**Control without surface tension** (We = 4's speed, {CONTROL['dx'] * 1e3:g} mm, {CONTROL['t_end'] * 1e3:g} ms,"
+            f" {control['wall_seconds']:.0f} s): the jets spread into a flat sheet as wide as the domain, thinner than Δx,",
+            "which tears into a lace, as the σ = 0 jets do (docs/jets.md). So the closed shapes above are the",
+            "surface tension's doing, not the resolution's.",
+            "",
+            f"![control, sigma = 0]({control['picture']})",
+        ]
+    lines += [
+        "",
+        "**What this shows.** With σ the jets do not spread into Taylor's leaf: they merge into one stream",
+        "whose cross-section swings between the sheet plane and the jets' plane (the links of a fluid chain,",
+        "Bush & Hasha 2004), and the first link ends after a few jet radii. Taylor's law puts the rim 3 to 4",
+        "times further downstream. The issue's targets (the edge at φ = 0 within 15 % of Taylor's law, the",
+        "edge within 20 % over |φ| ≤ 90°) are **not met**, and the reasons are measured above and in the",
+        "next paragraph, not tuned:",
+        "- Taylor's law is a thin-sheet law (r ≫ h). At these Weber numbers it is not thin: by Hasson &",
+        "  Peck the sheet is h = 7 R_j²/r thick on the axis, a jet radius at 7 R_j, and Taylor's rim lies",
+        "  inside the jets' own width (r < 2 R_j) for |φ| beyond the angle the table gives. There the",
+        "  measured edge is the impingement region's, about 2 R_j, whatever σ.",
+        "- A thin-sheet regime needs a larger We, and the rim's sheet is 2 R_j/We thick: 2.5 Δx at We = 8",
+        "  and R_j/Δx = 5. Resolving it with 4 particles at We = 16 needs R_j/Δx ≈ 32 (tens of millions",
+        "  of particle-steps per ms of flow on this machine's two cores): not run.",
+        "- The fine rungs (R_j/Δx = 8) ran 120 ms; their windows (72–120 ms) may still hold the start-up",
+        "  head of the stream (at R_j/Δx = 5, We = 4 the end stopped moving after about 95 ms).",
+        "",
+    ]
+    lines += ["## The jets' spray with surface tension", ""]
+    if jets:
+        lines += [
+            "The runs of `scripts/sigma_study.py` (4.7 m/s, 16 ms; docs/jets.md, \"Surface tension\"),",
+            "post-processed with this analysis. Drops are the connected components (link 1.5 Δx) of the",
+            "post-impingement liquid not attached to the sheet; resolved drops have at least 14 particles",
+            "(D ≥ 3 Δx); ligaments are resolved drops of elongation ≥ 3 (a rod at least 2.6 diameters long).",
+            "",
+            "| run | resolved drops | D32 (mm) | D32/Δx | Dv50 (mm) | ligaments per frame | breakup length (mm) |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for name, s in jets:
+            d = s.get("drops", {})
+            b = s.get("breakup_length", {})
+            d32 = d.get("D32")
+            lines.append(
+                f"| {name} | {d.get('count', '–')} | {fmt(None if d32 is None else d32 * 1e3)} | "
+                f"{fmt(None if d32 is None else d32 / s['dx'], '.1f')} | {fmt(None if d.get('Dv50') is None else d['Dv50'] * 1e3)} | "
+                f"{fmt(s.get('ligaments', {}).get('per_frame'), '.1f')} | {fmt(None if b.get('mean') is None else b['mean'] * 1e3, '.1f')} |"
+            )
+        lines += [
+            "",
+            "D32 is 5 to 8 Δx in every run: the drop sizes follow the resolution. They are resolution, not",
+            "physics, until a finer ladder shows them converge (issue 17 keeps that open). For the order of",
+            "magnitude only (other conditions): Yoon (2004)'s correlation D = 1.64 d (ρg/ρl)^(−1/6) We^(−1/3)",
+            "gives about 1.2 mm at 4.7 m/s (docs/capillary references; arithmetic not checked against the paper).",
+            "",
+        ]
+        for name, s in jets:
+            if s.get("picture_doc"):
+                lines.append(f"![{name}]({s['picture_doc']})")
+    else:
+        lines.append("The sigma-study runs are not in out/jets-report: run `python3 scripts/sigma_study.py` first.")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs-dir", default=str(ROOT / "out" / "spray-report"))
+    ap.add_argument("--jets-dir", default=str(ROOT / "out" / "jets-report"))
+    ap.add_argument("--reuse-only", action="store_true")
+    a = ap.parse_args()
+    runs_dir = Path(a.runs_dir)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    PICS.mkdir(parents=True, exist_ok=True)
+    records = []
+    for we, dx, t_end, outflow in MATRIX:
+        name = name_of(we, dx)
+        ov = {"weber": we, "dx": dx, "t_end": t_end, "outflow_radius": outflow}
+        s = run(runs_dir / name, "closed-rim-jets", ov, a.reuse_only)
+        rec = {"name": name, "we": we, "dx": dx, "t_end": t_end}
+        if s and s.get("status") == "completed":
+            rec.update(closed_sheet=s.get("closed_sheet"), n_particles=s["n_particles"], wall_seconds=s["wall_seconds"])
+            views(runs_dir / name, PICS / f"{name}.png", f"closed-rim-jets, We = {we:g}, R_j/Δx = {0.001 / dx:g}, t = {s['time'] * 1e3:.0f} ms", we)
+            rec["picture"] = f"spray/{name}.png"
+        records.append(rec)
+    control = None
+    scene = runs_dir / "control-sigma0.toml"
+    text = (ROOT / "cases" / "closed-rim-jets.toml").read_text()
+    text = text.replace("weber = 4.0", f"jet_speed = {jet_speed(CONTROL['weber'])!r}").replace("surface_tension = 0.0728", "")
+    scene.write_text(text.replace('name = "closed-rim-jets"', 'name = "closed-rim-jets-sigma0"'))
+    s = run(runs_dir / "control_sigma0", str(scene), {"dx": CONTROL["dx"], "t_end": CONTROL["t_end"]}, a.reuse_only)
+    if s and s.get("status") == "completed":
+        views(runs_dir / "control_sigma0", PICS / "control_sigma0.png", f"the same jets without surface tension, t = {s['time'] * 1e3:.0f} ms", 4.0)
+        control = {"wall_seconds": s["wall_seconds"], "picture": "spray/control_sigma0.png"}
+    jets = []
+    for name in JETS_RUNS:
+        out = Path(a.jets_dir) / name
+        if not (out / "summary.json").exists():
+            continue
+        summary = json.loads((out / "summary.json").read_text())
+        if "ligaments" not in summary.get("spray", {}) and not a.reuse_only:
+            from sphjet.post import post_process
+
+            print("post-processing", out, flush=True)
+            post_process(out)
+            summary = json.loads((out / "summary.json").read_text())
+        sp = summary.get("spray", {})
+        if (out / "spray.png").exists():
+            shutil.copy(out / "spray.png", PICS / f"{name}.png")
+            sp["picture_doc"] = f"spray/{name}.png"
+        jets.append((name, sp))
+    machine = f"{os.cpu_count()} CPUs, {platform.processor() or platform.machine()}"
+    (DOCS / "spray.md").write_text(render(records, control, jets, machine))
+    (PICS / "results.json").write_text(json.dumps({"closed_rim": records, "control": control, "jets": jets}, indent=1, default=float))
+    print("wrote", DOCS / "spray.md")
+
+
+if __name__ == "__main__":
+    main()
