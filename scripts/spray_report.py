@@ -45,11 +45,29 @@ MATRIX = [
 # The same jets without surface tension at the coarse Δx (a control: what σ changes). `weber`
 # needs σ, so the control gives We = 4's jet speed instead.
 CONTROL = {"weber": 4.0, "dx": 0.0002, "t_end": 0.05}
+# The paper's three speeds with σ (impinging-jets, full domain) at two resolutions; each run
+# lasts as many transits as 16 ms at 4.7 m/s (t_end and the output interval scale as 1/V).
+PAPER_SPEEDS = [4.7, 13.6, 32.6]
+PAPER_DX = [0.0003, 0.0002]
+SIGMA = 0.0728
 JETS_RUNS = ["sigma0_none_dx0.3mm", "sigma0.0728_none_dx0.3mm", "sigma0_yz_dx0.15mm", "sigma0.0728_yz_dx0.15mm"]
 
 
 def name_of(we, dx):
     return f"we{we:g}_dx{dx * 1e3:g}mm"
+
+
+def closed_overrides(we, dx, t_end, outflow):
+    return {"weber": we, "dx": dx, "t_end": t_end, "outflow_radius": outflow}
+
+
+def paper_name(v, dx):
+    return f"paper_v{v:g}_dx{dx * 1e3:g}mm"
+
+
+def paper_overrides(v, dx):
+    scale = 4.7 / v
+    return {"jet_speed": v, "dx": dx, "sigma": SIGMA, "t_end": round(0.016 * scale, 6), "output_interval": round(0.0005 * scale, 7)}
 
 
 def jet_speed(we, sigma=0.0728, rho0=998.2, r_j=0.001):
@@ -135,7 +153,101 @@ def closed_row(rec):
     }
 
 
-def render(records, control, jets, machine):
+def yoon_diameter(speed, d=0.002, rho_l=998.2, rho_g=1.2, sigma=SIGMA):
+    """Yoon (2004)'s correlation as the project's reference notes give it (docs: capillary
+    references): D = 1.64 d (ρg/ρl)^(−1/6) We^(−1/3), We = ρl V² d / σ."""
+    return 1.64 * d * (rho_g / rho_l) ** (-1 / 6) * (rho_l * speed**2 * d / sigma) ** (-1 / 3)
+
+
+def drop_row(name, s):
+    d = s.get("drops", {}) if s else {}
+    b = s.get("breakup_length", {}) if s else {}
+    d32 = d.get("D32")
+    return (
+        f"| {name} | {d.get('count', '–')} | {fmt(None if d32 is None else d32 * 1e3)} | "
+        f"{fmt(None if d32 is None else d32 / s['dx'], '.1f')} | {fmt(None if d.get('Dv50') is None else d['Dv50'] * 1e3)} | "
+        f"{fmt((s or {}).get('ligaments', {}).get('per_frame'), '.1f')} | "
+        f"{fmt(None if b.get('mean') is None else b['mean'] * 1e3, '.1f')} ± {fmt(None if b.get('std') is None else b['std'] * 1e3, '.1f')} |"
+    )
+
+
+def exponent(coarse, fine, ratio):
+    """p in measure ∝ Δx^p from two resolutions Δx ratio apart (None without both)."""
+    if not coarse or not fine or coarse <= 0 or fine <= 0:
+        return None
+    return math.log(coarse / fine) / math.log(ratio)
+
+
+def paper_section(paper):
+    lines = [
+        "## The paper's speeds with surface tension",
+        "",
+        f"`sphjet run impinging-jets --set sigma={SIGMA} --set jet_speed=V --set dx=Δx` on the full domain, for as",
+        "many transits as 16 ms at 4.7 m/s (t_end 16, 5.5 and 2.3 ms). Drops are the connected components",
+        "(link 1.5 Δx) of the post-impingement liquid not attached to the sheet, pooled over the last 40 % of",
+        "the run; resolved drops have at least 14 particles (D ≥ 3 Δx); ligaments are resolved drops of",
+        "elongation ≥ 3 (a rod at least 2.6 diameters long); the breakup length is the intact sheet's reach.",
+        "",
+        "| V (m/s) | Δx (mm) | particles | wall time | resolved drops | D32 (mm) | D32/Δx | Dv50 (mm) | ligaments per frame | breakup length (mm) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for rec in paper:
+        if rec.get("spray") is None:
+            lines.append(f"| {rec['speed']:g} | {rec['dx'] * 1e3:g} | not run | | | | | | | |")
+            continue
+        row = drop_row("", rec["spray"]).split(" | ", 1)[1]
+        lines.append(f"| {rec['speed']:g} | {rec['dx'] * 1e3:g} | {rec['n_particles']} | {rec['wall_seconds']:.0f} s | {row}")
+    lines += [
+        "",
+        "**Converge or follow Δx?** The exponent p of measure ∝ Δx^p between the two resolutions",
+        "(p ≈ 1: the measure follows the particle spacing, resolution; p ≈ 0: converged):",
+        "",
+        "| V (m/s) | p of D32 | p of the breakup length | Yoon (2004) D, order of magnitude only |",
+        "|---|---|---|---|",
+    ]
+    ratio = PAPER_DX[0] / PAPER_DX[1]
+    for v in PAPER_SPEEDS:
+        pair = [r for r in paper if r["speed"] == v and r.get("spray")]
+        p_d = p_b = None
+        if len(pair) == 2:
+            c, f = (r["spray"] for r in sorted(pair, key=lambda r: -r["dx"]))
+            p_d = exponent((c.get("drops") or {}).get("D32"), (f.get("drops") or {}).get("D32"), ratio)
+            p_b = exponent((c.get("breakup_length") or {}).get("mean"), (f.get("breakup_length") or {}).get("mean"), ratio)
+        lines.append(f"| {v:g} | {fmt(p_d)} | {fmt(p_b)} | {yoon_diameter(v) * 1e3:.2f} mm |")
+    lines += [
+        "",
+        "Yoon's correlation is for water jets in air (it holds the gas density, which a single-phase",
+        "model does not have), written as the project's capillary references give it (its arithmetic",
+        "checked here, its form not against the paper); it is put beside the runs as an order of",
+        "magnitude, not a bound. Drops of 5 to 10 Δx cannot test it: the table says whether they follow Δx.",
+        "",
+    ]
+    for rec in paper:
+        if rec.get("picture"):
+            lines.append(f"![V = {rec['speed']:g} m/s, dx = {rec['dx'] * 1e3:g} mm]({rec['picture']})")
+    lines.append("")
+    return lines
+
+
+def resolution_sentence(rows):
+    """How far the sheet's end moves between the rungs of each Weber number, against its spread."""
+    parts = []
+    for we in sorted({r["We"] for r in rows}):
+        pair = sorted((r for r in rows if r["We"] == we and r["closure"] is not None), key=lambda r: r["R_over_dx"])
+        if len(pair) < 2:
+            continue
+        c, f = pair[0], pair[-1]
+        moved = abs(f["closure"] - c["closure"])
+        spread = max(c["closure_std"], f["closure_std"])
+        verdict = "less than" if moved < spread else "more than"
+        parts.append(
+            f"At We = {we:g} it moves by {moved:.2f} R_j from R_j/Δx = {c['R_over_dx']:g} to {f['R_over_dx']:g}, {verdict} its "
+            f"frame-to-frame spread ({spread:.2f} R_j)."
+        )
+    return " ".join(parts) or "Only one resolution per Weber number has run."
+
+
+def render(records, control, jets, paper, machine):
     lines = [
         "# Spray: closed-rim sheets and the jets' drops",
         "",
@@ -162,8 +274,8 @@ def render(records, control, jets, machine):
         "- the edge r(φ) of the part upstream of that end (`sheet_edge`: the outermost particle in each",
         "  10° bin), against Taylor's law averaged over the bin.",
         "",
-        "| We | R_j/Δx | sheet end / R_j (mean ± sd) | frames closed | Taylor r(0)/R_j | ratio | max edge deviation, \\|φ\\| ≤ 90° | max deviation where Taylor's r ≥ 2 R_j | particles | wall time |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| We | R_j/Δx | sheet end / R_j (mean ± sd) | frames closed | Taylor r(0)/R_j | ratio | max edge deviation, \\|φ\\| ≤ 90° | max deviation where Taylor's r ≥ 2 R_j | particles | wall time | max \\|ρ/ρ0 − 1\\| (last state, any particle) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for rec in records:
         if rec.get("closed_sheet") is None:
@@ -173,7 +285,7 @@ def render(records, control, jets, machine):
         lines.append(
             f"| {r['We']:g} | {r['R_over_dx']:g} | {fmt(r['closure'])} ± {fmt(r['closure_std'])} | {r['closed']} | "
             f"{r['taylor']:.1f} | {fmt(r['ratio'])} | {fmt(r['max_dev_90'])} | {fmt(r['max_dev_thin'])} (\\|φ\\| ≤ {fmt(r['thin_phi'], '.0f')}°) | "
-            f"{rec['n_particles']} | {rec['wall_seconds']:.0f} s |"
+            f"{rec['n_particles']} | {rec['wall_seconds']:.0f} s | {rec['max_density_deviation']:.3f} |"
         )
     lines += ["", "Pictures (last frame; face-on above with Taylor's rim, edge-on below):", ""]
     for rec in records:
@@ -191,51 +303,48 @@ def render(records, control, jets, machine):
         ]
     lines += [
         "",
-        "**What this shows.** With σ the jets do not spread into Taylor's leaf: they merge into one stream",
-        "whose cross-section swings between the sheet plane and the jets' plane (the links of a fluid chain,",
-        "Bush & Hasha 2004), and the first link ends after a few jet radii. Taylor's law puts the rim 3 to 4",
-        "times further downstream. The issue's targets (the edge at φ = 0 within 15 % of Taylor's law, the",
-        "edge within 20 % over |φ| ≤ 90°) are **not met**, and the reasons are measured above and in the",
-        "next paragraph, not tuned:",
-        "- Taylor's law is a thin-sheet law (r ≫ h). At these Weber numbers it is not thin: by Hasson &",
-        "  Peck the sheet is h = 7 R_j²/r thick on the axis, a jet radius at 7 R_j, and Taylor's rim lies",
-        "  inside the jets' own width (r < 2 R_j) for |φ| beyond the angle the table gives. There the",
-        "  measured edge is the impingement region's, about 2 R_j, whatever σ.",
-        "- A thin-sheet regime needs a larger We, and the rim's sheet is 2 R_j/We thick: 2.5 Δx at We = 8",
-        "  and R_j/Δx = 5. Resolving it with 4 particles at We = 16 needs R_j/Δx ≈ 32 (tens of millions",
-        "  of particle-steps per ms of flow on this machine's two cores): not run.",
-        "- The fine rungs (R_j/Δx = 8) ran 120 ms; their windows (72–120 ms) may still hold the start-up",
-        "  head of the stream (at R_j/Δx = 5, We = 4 the end stopped moving after about 95 ms).",
+        "**What this shows.**",
         "",
     ]
-    lines += ["## The jets' spray with surface tension", ""]
+    rows = [closed_row(r) for r in records if r.get("closed_sheet")]
+    ratios = [r["ratio"] for r in rows if r["ratio"] is not None]
+    if ratios:
+        lines += [
+            "With σ the jets do not spread into Taylor's leaf. They merge into one stream whose cross-section",
+            "swings between the sheet plane and the jets' plane (a fluid chain's links, as Bush & Hasha 2004",
+            f"describe at low flow rates), and the first link ends at {min(ratios):.2f} to {max(ratios):.2f} of Taylor's r(0)",
+            f"in these runs. {resolution_sentence(rows)} The control without σ spreads into a wide sheet",
+            "instead. The issue's targets (the edge at φ = 0",
+            "within 15 % of Taylor's law, the edge within 20 % over |φ| ≤ 90°) are **not met**. Why, as far as",
+            "it was measured:",
+            "- Taylor's law is a thin-sheet law (r ≫ h). At these Weber numbers the sheet is not thin: by Hasson",
+            "  & Peck it is h = 7 R_j²/r thick on the axis (a jet radius thick at 7 R_j), and where Taylor's rim",
+            "  comes within 2 R_j of the impingement point (|φ| beyond the angle in the table) it lies inside the",
+            "  jets' own width. There the measured edge is the impingement region's, about 2 R_j, with or",
+            "  without σ. Taylor's balance also leaves out the rim's own inertia and curvature, which Bush &",
+            "  Hasha (2004) found to change the closed sheet's shape.",
+            "- A thin sheet needs a larger We, and the sheet at the rim is 2 R_j/We thick: 2.5 Δx at We = 8 and",
+            "  R_j/Δx = 5. Four particles across it at We = 16 need R_j/Δx = 32, about 60 times these fine rungs'",
+            "  particles: not run on this machine.",
+            "- Not separated here: how much of the short first link is the physics of low-Weber water jets and",
+            "  how much is the model's (the surface-tension model is validated on sheets 8 Δx and more thick",
+            "  (docs/validation.md); a 2-D sheet 4 Δx thick retracts at 0.91 of Taylor–Culick's speed, one 2.5",
+            "  Δx thick at half of it (`capillary.sheet_retraction(4)` and `(2.5)`, this session)). A published",
+            "  measurement of a water chain at these conditions would settle it; none is in the references.",
+            "",
+        ]
+    lines += paper_section(paper)
+    lines += ["## The jets' spray with and without surface tension", ""]
     if jets:
         lines += [
             "The runs of `scripts/sigma_study.py` (4.7 m/s, 16 ms; docs/jets.md, \"Surface tension\"),",
-            "post-processed with this analysis. Drops are the connected components (link 1.5 Δx) of the",
-            "post-impingement liquid not attached to the sheet; resolved drops have at least 14 particles",
-            "(D ≥ 3 Δx); ligaments are resolved drops of elongation ≥ 3 (a rod at least 2.6 diameters long).",
+            "post-processed with this analysis.",
             "",
             "| run | resolved drops | D32 (mm) | D32/Δx | Dv50 (mm) | ligaments per frame | breakup length (mm) |",
             "|---|---|---|---|---|---|---|",
         ]
-        for name, s in jets:
-            d = s.get("drops", {})
-            b = s.get("breakup_length", {})
-            d32 = d.get("D32")
-            lines.append(
-                f"| {name} | {d.get('count', '–')} | {fmt(None if d32 is None else d32 * 1e3)} | "
-                f"{fmt(None if d32 is None else d32 / s['dx'], '.1f')} | {fmt(None if d.get('Dv50') is None else d['Dv50'] * 1e3)} | "
-                f"{fmt(s.get('ligaments', {}).get('per_frame'), '.1f')} | {fmt(None if b.get('mean') is None else b['mean'] * 1e3, '.1f')} |"
-            )
-        lines += [
-            "",
-            "D32 is 5 to 8 Δx in every run: the drop sizes follow the resolution. They are resolution, not",
-            "physics, until a finer ladder shows them converge (issue 17 keeps that open). For the order of",
-            "magnitude only (other conditions): Yoon (2004)'s correlation D = 1.64 d (ρg/ρl)^(−1/6) We^(−1/3)",
-            "gives about 1.2 mm at 4.7 m/s (docs/capillary references; arithmetic not checked against the paper).",
-            "",
-        ]
+        lines += [drop_row(name, s) for name, s in jets]
+        lines.append("")
         for name, s in jets:
             if s.get("picture_doc"):
                 lines.append(f"![{name}]({s['picture_doc']})")
@@ -254,14 +363,26 @@ def main():
     runs_dir = Path(a.runs_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
     PICS.mkdir(parents=True, exist_ok=True)
+    # The runs, cheapest first, so that a long session ends with the most of them done.
+    if not a.reuse_only:
+        for we, dx, t_end, outflow in sorted(MATRIX, key=lambda m: -m[1]):
+            if dx == max(m[1] for m in MATRIX):
+                run(runs_dir / name_of(we, dx), "closed-rim-jets", closed_overrides(we, dx, t_end, outflow), False)
+        for v in PAPER_SPEEDS:
+            for dx in PAPER_DX:
+                run(runs_dir / paper_name(v, dx), "impinging-jets", paper_overrides(v, dx), False)
     records = []
     for we, dx, t_end, outflow in MATRIX:
         name = name_of(we, dx)
-        ov = {"weber": we, "dx": dx, "t_end": t_end, "outflow_radius": outflow}
-        s = run(runs_dir / name, "closed-rim-jets", ov, a.reuse_only)
+        s = run(runs_dir / name, "closed-rim-jets", closed_overrides(we, dx, t_end, outflow), a.reuse_only)
         rec = {"name": name, "we": we, "dx": dx, "t_end": t_end}
         if s and s.get("status") == "completed":
-            rec.update(closed_sheet=s.get("closed_sheet"), n_particles=s["n_particles"], wall_seconds=s["wall_seconds"])
+            rec.update(
+                closed_sheet=s.get("closed_sheet"),
+                n_particles=s["n_particles"],
+                wall_seconds=s["wall_seconds"],
+                max_density_deviation=s["diagnostics"]["max_density_deviation"],
+            )
             views(runs_dir / name, PICS / f"{name}.png", f"closed-rim-jets, We = {we:g}, R_j/Δx = {0.001 / dx:g}, t = {s['time'] * 1e3:.0f} ms", we)
             rec["picture"] = f"spray/{name}.png"
         records.append(rec)
@@ -274,6 +395,19 @@ def main():
     if s and s.get("status") == "completed":
         views(runs_dir / "control_sigma0", PICS / "control_sigma0.png", f"the same jets without surface tension, t = {s['time'] * 1e3:.0f} ms", 4.0)
         control = {"wall_seconds": s["wall_seconds"], "picture": "spray/control_sigma0.png"}
+    paper = []
+    for v in PAPER_SPEEDS:
+        for dx in PAPER_DX:
+            name = paper_name(v, dx)
+            ov = paper_overrides(v, dx)
+            s = run(runs_dir / name, "impinging-jets", ov, a.reuse_only)
+            rec = {"name": name, "speed": v, "dx": dx, "t_end": ov["t_end"]}
+            if s and s.get("status") == "completed":
+                rec.update(spray=s.get("spray"), n_particles=s["n_particles"], wall_seconds=s["wall_seconds"])
+                if (runs_dir / name / "spray.png").exists():
+                    shutil.copy(runs_dir / name / "spray.png", PICS / f"{name}.png")
+                    rec["picture"] = f"spray/{name}.png"
+            paper.append(rec)
     jets = []
     for name in JETS_RUNS:
         out = Path(a.jets_dir) / name
@@ -292,8 +426,10 @@ def main():
             sp["picture_doc"] = f"spray/{name}.png"
         jets.append((name, sp))
     machine = f"{os.cpu_count()} CPUs, {platform.processor() or platform.machine()}"
-    (DOCS / "spray.md").write_text(render(records, control, jets, machine))
-    (PICS / "results.json").write_text(json.dumps({"closed_rim": records, "control": control, "jets": jets}, indent=1, default=float))
+    (DOCS / "spray.md").write_text(render(records, control, jets, paper, machine))
+    (PICS / "results.json").write_text(
+        json.dumps({"closed_rim": records, "control": control, "jets": jets, "paper_speeds": paper}, indent=1, default=float)
+    )
     print("wrote", DOCS / "spray.md")
 
 
