@@ -32,15 +32,16 @@ DOCS = ROOT / "docs"
 PICS = DOCS / "spray"
 HALF_ANGLE = math.radians(30)
 
-# (We, Δx, t_end, outflow radius): R_j/Δx = 5 and 8 for d = 2 mm. The outflow is beyond the
-# sheets' measured ends (well short of Taylor's r(0) = 3.48 We R_j: see the report). The runs
-# are as long as the start-up needs: at R_j/Δx = 5 the first link's end settled after about
-# 95 ms at We = 4 and 40 ms at We = 8.
+# (We, Δx, t_end, outflow radius): R_j/Δx = 5 and 8 (We = 4), 5 and 6.7 (We = 8) for d = 2 mm;
+# We = 8 at R_j/Δx = 8 would take about an hour on 2 cores. The outflow is beyond the sheets'
+# measured ends (well short of Taylor's r(0) = 3.48 We R_j: see the report). The runs are as
+# long as the start-up needs: at R_j/Δx = 5 the first link's end settled after about 95 ms at
+# We = 4 and 40 ms at We = 8.
 MATRIX = [
     (4.0, 0.0002, 0.16, 0.025),
     (4.0, 0.000125, 0.12, 0.025),
     (8.0, 0.0002, 0.1, 0.04),
-    (8.0, 0.000125, 0.08, 0.04),
+    (8.0, 0.00015, 0.08, 0.04),
 ]
 # The same jets without surface tension at the coarse Δx (a control: what σ changes). `weber`
 # needs σ, so the control gives We = 4's jet speed instead.
@@ -206,6 +207,7 @@ def paper_section(paper):
         "|---|---|---|---|",
     ]
     ratio = PAPER_DX[0] / PAPER_DX[1]
+    p_all = {"D32": [], "breakup": []}
     for v in PAPER_SPEEDS:
         pair = [r for r in paper if r["speed"] == v and r.get("spray")]
         p_d = p_b = None
@@ -214,6 +216,16 @@ def paper_section(paper):
             p_d = exponent((c.get("drops") or {}).get("D32"), (f.get("drops") or {}).get("D32"), ratio)
             p_b = exponent((c.get("breakup_length") or {}).get("mean"), (f.get("breakup_length") or {}).get("mean"), ratio)
         lines.append(f"| {v:g} | {fmt(p_d)} | {fmt(p_b)} | {yoon_diameter(v) * 1e3:.2f} mm |")
+        p_all["D32"] += [p_d] if p_d is not None else []
+        p_all["breakup"] += [p_b] if p_b is not None else []
+    if p_all["D32"] and p_all["breakup"]:
+        lines += [
+            "",
+            f"D32 falls with Δx as Δx^p, p = {min(p_all['D32']):.2f} to {max(p_all['D32']):.2f}: more slowly than Δx, so the drops are",
+            "not simply a few particles each, but not converged either. The breakup length grows as Δx falls",
+            f"(p = {min(p_all['breakup']):.2f} to {max(p_all['breakup']):.2f}): the finer sheet holds together longer before it thins",
+            "below Δx, so at these resolutions the breakup length is resolution, not physics.",
+        ]
     lines += [
         "",
         "Yoon's correlation is for water jets in air (it holds the gas density, which a single-phase",
@@ -241,7 +253,7 @@ def resolution_sentence(rows):
         spread = max(c["closure_std"], f["closure_std"])
         verdict = "less than" if moved < spread else "more than"
         parts.append(
-            f"At We = {we:g} it moves by {moved:.2f} R_j from R_j/Δx = {c['R_over_dx']:g} to {f['R_over_dx']:g}, {verdict} its "
+            f"At We = {we:g} it moves by {moved:.2f} R_j from R_j/Δx = {c['R_over_dx']:.3g} to {f['R_over_dx']:.3g}, {verdict} its "
             f"frame-to-frame spread ({spread:.2f} R_j)."
         )
     return " ".join(parts) or "Only one resolution per Weber number has run."
@@ -279,23 +291,23 @@ def render(records, control, jets, paper, machine):
     ]
     for rec in records:
         if rec.get("closed_sheet") is None:
-            lines.append(f"| {rec['we']:g} | {0.001 / rec['dx']:g} | not run | | | | | | | |")
+            lines.append(f"| {rec['we']:g} | {0.001 / rec['dx']:.3g} | not run | | | | | | | |")
             continue
         r = closed_row(rec)
         lines.append(
-            f"| {r['We']:g} | {r['R_over_dx']:g} | {fmt(r['closure'])} ± {fmt(r['closure_std'])} | {r['closed']} | "
+            f"| {r['We']:g} | {r['R_over_dx']:.3g} | {fmt(r['closure'])} ± {fmt(r['closure_std'])} | {r['closed']} | "
             f"{r['taylor']:.1f} | {fmt(r['ratio'])} | {fmt(r['max_dev_90'])} | {fmt(r['max_dev_thin'])} (\\|φ\\| ≤ {fmt(r['thin_phi'], '.0f')}°) | "
             f"{rec['n_particles']} | {rec['wall_seconds']:.0f} s | {rec['max_density_deviation']:.3f} |"
         )
     lines += ["", "Pictures (last frame; face-on above with Taylor's rim, edge-on below):", ""]
     for rec in records:
         if rec.get("picture"):
-            lines.append(f"![We = {rec['we']:g}, R_j/Δx = {0.001 / rec['dx']:g}]({rec['picture']})")
+            lines.append(f"![We = {rec['we']:g}, R_j/Δx = {0.001 / rec['dx']:.3g}]({rec['picture']})")
     if control:
         lines += [
             "",
             f"**Control without surface tension** (We = 4's speed, {CONTROL['dx'] * 1e3:g} mm, {CONTROL['t_end'] * 1e3:g} ms,"
-            f" {control['wall_seconds']:.0f} s): the jets spread into a flat sheet as wide as the domain, thinner than Δx,",
+            f" {control['wall_seconds']:.0f} s): the jets spread into a flat sheet out to the outflow sphere, thinner than Δx,",
             "which tears into a lace, as the σ = 0 jets do (docs/jets.md). So the closed shapes above are the",
             "surface tension's doing, not the resolution's.",
             "",
@@ -323,9 +335,9 @@ def render(records, control, jets, paper, machine):
             "  jets' own width. There the measured edge is the impingement region's, about 2 R_j, with or",
             "  without σ. Taylor's balance also leaves out the rim's own inertia and curvature, which Bush &",
             "  Hasha (2004) found to change the closed sheet's shape.",
-            "- A thin sheet needs a larger We, and the sheet at the rim is 2 R_j/We thick: 2.5 Δx at We = 8 and",
-            "  R_j/Δx = 5. Four particles across it at We = 16 need R_j/Δx = 32, about 60 times these fine rungs'",
-            "  particles: not run on this machine.",
+            "- A thin sheet needs a larger We, and the sheet at the rim is 2 R_j/We thick: at R_j/Δx = 5, 2.5 Δx",
+            "  at We = 4 and 1.25 Δx at We = 8. Four particles across it at We = 16 need R_j/Δx = 32, about 60",
+            "  times the particles of R_j/Δx = 8: not run on this machine.",
             "- Not separated here: how much of the short first link is the physics of low-Weber water jets and",
             "  how much is the model's (the surface-tension model is validated on sheets 8 Δx and more thick",
             "  (docs/validation.md); a 2-D sheet 4 Δx thick retracts at 0.91 of Taylor–Culick's speed, one 2.5",
@@ -383,7 +395,7 @@ def main():
                 wall_seconds=s["wall_seconds"],
                 max_density_deviation=s["diagnostics"]["max_density_deviation"],
             )
-            views(runs_dir / name, PICS / f"{name}.png", f"closed-rim-jets, We = {we:g}, R_j/Δx = {0.001 / dx:g}, t = {s['time'] * 1e3:.0f} ms", we)
+            views(runs_dir / name, PICS / f"{name}.png", f"closed-rim-jets, We = {we:g}, R_j/Δx = {0.001 / dx:.3g}, t = {s['time'] * 1e3:.0f} ms", we)
             rec["picture"] = f"spray/{name}.png"
         records.append(rec)
     control = None
