@@ -203,6 +203,11 @@ def test_short_low_resolution_run_of_the_scene(run_cli, tmp_path):
     edge = dict(zip(spray["edge"]["phi_deg"], spray["edge"]["radius_mean"]))
     assert 0.002 < edge[5.0] <= spray["breakup_length"]["mean"] * (1 + 1e-9)
     assert spray["ligaments"]["per_frame"] >= 0
+    # With enough resolved drops, both fits and the speed by size class.
+    fitted = "rosin_rammler" in spray["drops"]
+    assert fitted == ("gamma" in spray["drops"]) == ("by_size" in spray["drops"])
+    if fitted:
+        assert sum(c["count"] for c in spray["drops"]["by_size"]) == spray["drops"]["count"]
     assert (out / "spray.png").stat().st_size > 10_000 and spray["picture"] == "spray.png"
 
 

@@ -480,3 +480,19 @@ def test_elongation_tells_rods_from_balls_and_discs():
     assert by_size[len(b)] == pytest.approx(1.0, abs=0.05)
     assert by_size[len(disc)] == pytest.approx(1.0, abs=0.05)
     assert by_size[1] == 1.0
+
+
+def test_velocity_by_size_splits_equal_counts_and_finds_each_class_direction():
+    plane = _sheet_plane()
+    d = np.concatenate([np.full(6, 1e-4), np.full(6, 5e-4)])
+    u = np.vstack([np.tile([2.0, 0.0, 0.0], (6, 1)), np.tile([0.0, 0.0, 1.0], (6, 1))])
+    u[0] = [0.0, 2.0, 0.0]  # one small drop leaves the plane: elevation atan2(1/6, 5/6)
+    classes = spray.velocity_by_size(d, u, plane, bins=2)
+    assert [c["count"] for c in classes] == [6, 6]
+    small, large = classes
+    assert small["diameter_max"] == 1e-4 and large["diameter_min"] == 5e-4
+    assert small["speed_mean"] == pytest.approx(2.0) and large["speed_mean"] == pytest.approx(1.0)
+    assert small["azimuth_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert small["elevation_deg"] == pytest.approx(math.degrees(math.atan2(1 / 6, 5 / 6)))
+    assert large["azimuth_deg"] == pytest.approx(90.0) and large["elevation_deg"] == pytest.approx(0.0, abs=1e-9)
+    assert small["abs_azimuth_mean_deg"] == pytest.approx(0.0) and large["abs_azimuth_mean_deg"] == pytest.approx(90.0)

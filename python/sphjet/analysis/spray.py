@@ -50,6 +50,7 @@ __all__ = [
     "link_closure",
     "sheet_edge",
     "statistics",
+    "velocity_by_size",
 ]
 
 # The default link length, in particle spacings Δx. Particles of one liquid body sit about Δx
@@ -512,8 +513,9 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
     x-z plane through the probe centre, e1 = +x: the built-in jets' sheet) in 10° bins, mean
     and spread over the window, the ligaments (resolved drops of elongation ≥
     ``LIGAMENT_ELONGATION``) per frame, and the size statistics of the other drops pooled over
-    the window's frames (:func:`statistics`), with a Rosin–Rammler fit when at least 10 drops
-    are resolved. The drop sizes are in units the resolution sets: a drop of a few Δx is
+    the window's frames (:func:`statistics`), with Rosin–Rammler and gamma fits and the drops'
+    speed and direction by size class (:func:`velocity_by_size`) when at least 10 drops are
+    resolved. The drop sizes are in units the resolution sets: a drop of a few Δx is
     resolution, not physics (``resolved_min_diameter`` and ``dx`` are given to compare)."""
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
@@ -527,7 +529,7 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
     t_end = float(summary["time"])
     t_min, t_max = window or (0.6 * t_end, t_end)
     rows, breakup, edges, ligaments = [], [], [], []
-    pooled = {"diameter": [], "volume": [], "n_particles": []}
+    pooled = {"diameter": [], "volume": [], "n_particles": [], "velocity": []}
     for t, frame in read_frames(out_dir):
         d, intact, length, sheet = _frame_drops(frame, link, centre)
         if d is None:
@@ -576,7 +578,7 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
             "radius_std": [None if not math.isfinite(x) else float(x) for x in std],
         }
         result["ligaments"] = {"elongation_at_least": LIGAMENT_ELONGATION, "per_frame": float(np.mean(ligaments))}
-        diam, vol, cnt = (np.concatenate(pooled[k]) for k in ("diameter", "volume", "n_particles"))
+        diam, vol, cnt, vel = (np.concatenate(pooled[k]) for k in ("diameter", "volume", "n_particles", "velocity"))
         stats_ = statistics(diam, vol, cnt, min_particles=min_particles) if len(diam) else statistics(np.zeros(0))
         # NaN (no resolved drop) as null, as summary.json writes non-finite values.
         result["drops"] = {
@@ -588,7 +590,40 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
         if resolved.sum() >= 10 and np.ptp(diam[resolved]) > 0:
             x_rr, q_rr = fit_rosin_rammler(diam[resolved], vol[resolved])
             result["drops"]["rosin_rammler"] = {"X": float(x_rr), "q": float(q_rr)}
+            shape, scale = fit_gamma(diam[resolved])
+            result["drops"]["gamma"] = {"shape": shape, "scale": scale}
+            result["drops"]["by_size"] = velocity_by_size(diam[resolved], vel[resolved], plane)
     return result, table
+
+
+def velocity_by_size(diameters, velocities, plane, bins=5):
+    """Drop speed and direction against size: the drops split into ``bins`` classes of equal
+    count by diameter; per class the diameter range, the count, the mean speed and the mean
+    direction of the velocity, as its azimuth in ``plane`` (from e1 toward e2) and its
+    elevation out of it (degrees; means of unit vectors' components, so opposite directions
+    cancel), and the mean |azimuth| of the drops' velocities (the spread)."""
+    d = np.asarray(diameters, dtype=float)
+    u = np.asarray(velocities, dtype=float)
+    order = np.argsort(d, kind="stable")
+    out = []
+    for part in np.array_split(order, min(bins, len(d))):
+        speed = np.linalg.norm(u[part], axis=1)
+        unit = u[part] / np.where(speed > 0, speed, 1.0)[:, None]
+        m = unit.mean(axis=0)
+        a1, a2, an = float(m @ plane.e1), float(m @ plane.e2), float(m @ plane.normal)
+        out.append(
+            {
+                "diameter_min": float(d[part].min()),
+                "diameter_max": float(d[part].max()),
+                "count": int(len(part)),
+                "speed_mean": float(speed.mean()),
+                "azimuth_deg": math.degrees(math.atan2(a2, a1)),
+                "elevation_deg": math.degrees(math.atan2(an, math.hypot(a1, a2))),
+                # The spread: the mean |azimuth| of the drops' own velocities.
+                "abs_azimuth_mean_deg": float(np.degrees(np.abs(np.arctan2(u[part] @ plane.e2, u[part] @ plane.e1))).mean()),
+            }
+        )
+    return out
 
 
 def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=math.radians(30)):
