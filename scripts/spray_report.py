@@ -291,7 +291,7 @@ def render(records, control, jets, paper, machine):
     ]
     for rec in records:
         if rec.get("closed_sheet") is None:
-            lines.append(f"| {rec['we']:g} | {0.001 / rec['dx']:.3g} | not run | | | | | | | |")
+            lines.append(f"| {rec['we']:g} | {0.001 / rec['dx']:.3g} | not run | | | | | | | | |")
             continue
         r = closed_row(rec)
         lines.append(
