@@ -220,6 +220,7 @@ def test_closed_rim_jets_report_their_sheet_against_taylor(run_cli, tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     c = summary["closed_sheet"]
     assert c["weber"] == 6.0 and c["jet_radius_over_dx"] == pytest.approx(2.5)
+    assert c["half_angle_deg"] == pytest.approx(30.0, abs=1e-4)  # from the nozzles' directions
     assert c["taylor_closure_over_Rj"] == pytest.approx(6 * 0.125 / (2 * (1 - math.cos(math.radians(30))) ** 2))
     assert len(c["phi_deg"]) == len(c["edge_over_Rj"]) == len(c["taylor_over_Rj"]) == 18
     assert c["frames"] == len(c["closure_per_frame"]) > 0

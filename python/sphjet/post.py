@@ -24,13 +24,12 @@ def post_process(out_dir: str | os.PathLike) -> None:
         _post_process_jets(out_dir)
 
 
-def _spray(out_dir: Path, jets_result: dict, summary: dict) -> tuple[dict, dict | None]:
+def _spray(out_dir: Path, jets_result: dict, summary: dict, frame) -> tuple[dict, dict | None]:
     """The spray section (``sphjet.analysis.spray.analyse_run``, in the fitted sheet plane),
     drops.npy and spray.png, written atomically, and for a scene with a Weber number the
     closed-sheet section (``analyse_closed_sheet``: the sheet's outline against Taylor's rim).
     A failure is reported in the section, not raised, so the jets diagnostics stay."""
     from .analysis import jets, spray
-    from .io import read_last_frame
     from .plots import spray_figure
 
     closed = None
@@ -48,9 +47,9 @@ def _spray(out_dir: Path, jets_result: dict, summary: dict) -> tuple[dict, dict 
         if "weber" in tomllib.loads((out_dir / "scene.toml").read_text()):
             closed = spray.analyse_closed_sheet(out_dir)
             phi = np.radians(np.linspace(-90.0, 90.0, 181))
-            taylor = (phi, closed["jet_radius"] * jets.taylor_rim(phi, closed["weber"], np.radians(30.0)))
+            taylor = (phi, closed["jet_radius"] * jets.taylor_rim(phi, closed["weber"], np.radians(closed["half_angle_deg"])))
         title = f"{summary['scene']}, dx = {section['dx'] * 1e3:g} mm"
-        spray_figure(section, rows, read_last_frame(out_dir), plane, out_dir / "spray.png", title=title, taylor=taylor)
+        spray_figure(section, rows, frame, plane, out_dir / "spray.png", title=title, taylor=taylor)
         section["picture"] = "spray.png"
     except Exception as e:  # reported in summary.json and on stderr
         print(f"sphjet: spray diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
@@ -66,13 +65,13 @@ def _post_process_jets(out_dir: Path) -> None:
     result = jets.analyse(out_dir)
     summary = json.loads(summary_path.read_text())
     summary["jets"] = result
-    summary["spray"], closed = _spray(out_dir, result, summary)
+    _, _, frame = jets.load_run(out_dir)
+    summary["spray"], closed = _spray(out_dir, result, summary, frame)
     if closed is not None:
         summary["closed_sheet"] = closed
     tmp = summary_path.with_name(".summary.json.tmp")
     tmp.write_text(json.dumps(summary, indent=2))
     os.replace(tmp, summary_path)
-    _, _, frame = jets.load_run(out_dir)
     jet_views(frame, out_dir / "views.png", title=f"{summary['scene']}, t = {summary['time'] * 1e3:.2f} ms")
     jet_animation(out_dir, out_dir / "views.gif")
     if "error" in result:

@@ -236,6 +236,12 @@ def drops(positions, volumes, link, velocities=None):
 # --------------------------------------------------------------------------- sheet edge
 
 
+def _xz_plane(centre):
+    """The sheet plane of two equal jets in the x-y plane aimed along +x: normal +y, e1 = +x,
+    e2 = +z, through ``centre``."""
+    return Plane(np.asarray(centre, float), np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+
+
 def _in_plane(points, plane):
     """(s, w, t): the coordinates of points along the plane's e1 and e2 and its normal."""
     p = _positions(points) - np.asarray(plane.centre, dtype=float)
@@ -524,7 +530,7 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
     link = link_over_dx * dx
     centre = scene["probes"]["centre"]
     if plane is None:
-        plane = Plane(np.asarray(centre, float), np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+        plane = _xz_plane(centre)
     phi_edges = np.radians(np.arange(-180.0, 180.1, 10.0))
     t_end = float(summary["time"])
     t_min, t_max = window or (0.6 * t_end, t_end)
@@ -626,7 +632,7 @@ def velocity_by_size(diameters, velocities, plane, bins=5):
     return out
 
 
-def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=math.radians(30)):
+def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=None):
     """A closed-rim sheet of a run of two equal jets (``closed-rim-jets``) against Taylor's rim.
 
     In each frame of the window (default: the last 40 % of the run), the intact sheet (as in
@@ -635,7 +641,8 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=mat
     of the part upstream of that point is taken in φ bins (:func:`sheet_edge`). Returns the
     closure distance per frame (NaN where the sheet did not close) and its mean and spread over
     the closed frames, the mean edge per bin of the closed frames, and both over the jet radius
-    beside :func:`sphjet.analysis.jets.taylor_rim` (averaged over each bin).
+    beside :func:`sphjet.analysis.jets.taylor_rim` (averaged over each bin). ``half_angle``
+    (radians) defaults to half the angle between the first two nozzles' directions.
     """
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
@@ -643,8 +650,11 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=mat
     dx = float(summary["dx"])
     r_j = 0.5 * float(summary["nozzles"][0]["diameter"])
     weber = float(scene["weber"])
+    if half_angle is None:
+        a, b = (np.asarray(n["direction"], float) for n in summary["nozzles"][:2])
+        half_angle = 0.5 * math.acos(float(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0)))
     centre = np.asarray(scene["probes"]["centre"], dtype=float)
-    plane = Plane(centre, np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+    plane = _xz_plane(centre)
     t_end = float(summary["time"])
     t_min, t_max = window or (0.6 * t_end, t_end)
     edges = np.radians(np.arange(-90.0, 90.0 + 0.5 * phi_step_deg, phi_step_deg))
@@ -667,6 +677,7 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=mat
     taylor = bin_average(lambda p: taylor_rim(p, weber, half_angle), phi)
     return {
         "weber": weber,
+        "half_angle_deg": math.degrees(half_angle),
         "dx": dx,
         "jet_radius": r_j,
         "jet_radius_over_dx": r_j / dx,
