@@ -74,6 +74,53 @@ def measures(rec):
     return {k: (None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)) for k, v in m.items()}
 
 
+# The spray angles' own noise: each run's window cut into this many equal blocks (batch means).
+ANGLE_BLOCKS = 4
+# The pairs whose angles are compared block by block: the issue's comparison, and the control.
+ANGLE_PAIRS = [((0.00015, "yz", SMALL_OUTFLOW), (0.00015, "none", 0.06)), ("control", (0.0002, "none", 0.06))]
+
+
+def angle_blocks(out_dir, window, n=ANGLE_BLOCKS):
+    """The spray angles at 5 d (sheet and edge views, degrees) over n equal blocks of the window,
+    and their means and standard errors (sd/sqrt(n), treating the blocks as independent)."""
+    import numpy as np
+    from sphjet.analysis import jets
+
+    t0, t1 = window
+    cuts = np.linspace(t0, t1, n + 1)
+    per = {"sheet_view_deg": [], "edge_view_deg": []}
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        e5 = jr.at_radius({"jets": jets.analyse(out_dir, window=(a, b))}, 5) or {}
+        for k in per:
+            per[k].append(e5.get("spray", {}).get(k, float("nan")))
+    out = {"blocks": n}
+    for k, v in per.items():
+        v = np.array(v, float)
+        out[k] = {"per_block": v.tolist(), "mean": float(v.mean()), "se": float(v.std(ddof=1) / math.sqrt(n))}
+    return out
+
+
+def angle_comparison(runs, runs_dir, window):
+    """Block statistics of the spray angles for each pair of ANGLE_PAIRS found among the runs."""
+    def find(key):
+        if key == "control":
+            return next((r for r in runs if r.get("control")), None)
+        return next((r for r in runs if (r["dx"], r["symmetry"], r["outflow_radius"]) == key and not r.get("control")), None)
+
+    out = []
+    for a, b in ANGLE_PAIRS:
+        ra, rb = find(a), find(b)
+        if not (ra and rb and ra.get("status") == rb.get("status") == "completed"):
+            continue
+        sa, sb = (angle_blocks(runs_dir / r["name"], window) for r in (ra, rb))
+        row = {"run": ra["name"], "reference": rb["name"], "run_blocks": sa, "reference_blocks": sb}
+        for k in ("sheet_view_deg", "edge_view_deg"):
+            row[k] = {"difference": sa[k]["mean"] - sb[k]["mean"], "se": math.hypot(sa[k]["se"], sb[k]["se"]),
+                      "relative": sa[k]["mean"] / sb[k]["mean"] - 1.0}
+        out.append(row)
+    return out
+
+
 def compare(part, ref):
     """Each measure's difference from the reference run: relative, except for the Hasson & Peck
     deviations and the angles, which are compared absolutely (the issue: 2 % relative or 0.02
@@ -126,7 +173,8 @@ def main():
             rec["wall_over_full"] = rec["wall_seconds"] / ref["wall_seconds"] if ref["wall_seconds"] else None
             # Work: final particle count × steps (a proxy for Σ particles per step).
             rec["particle_steps_over_full"] = (rec["n_particles_final"] * rec["n_steps"]) / (ref["n_particles_final"] * ref["n_steps"])
-    res = {"runs": runs, "t_end": t_end, "speed": SPEED, "quick": args.quick, "machine": jr_machine()}
+    res = {"runs": runs, "t_end": t_end, "speed": SPEED, "quick": args.quick, "machine": jr_machine(),
+           "angle_blocks": angle_comparison(runs, runs_dir, (0.6 * t_end, t_end))}
     OUT_JSON.parent.mkdir(parents=True, exist_ok=True)
     OUT_JSON.write_text(json.dumps(res, indent=1))
     plot(res)
@@ -238,6 +286,33 @@ def render(res) -> list[str]:
       "image's side of it is mirrored into its source: another 14 % off the 0.15 mm quarter (159 s → 137 s). The control "
       "row is the noise floor: a round-off-sized change of the jet speed moves the Hasson & Peck deviations by up to 0.014 "
       "and the sheet-view spray angle by 2.3°.\n")
+    if res.get("angle_blocks"):
+        w(f"The spray angles' own noise: each run's window cut into {ANGLE_BLOCKS} blocks of equal length, the angle at 5 d "
+          "measured in each, and the difference of the block means with its standard error (sd/sqrt(blocks) of each run, "
+          "combined; the blocks are treated as independent, so this is a lower bound on the error):\n")
+        w("| run | reference | view | run's blocks (°) | reference's blocks (°) | difference (°) | ± SE (°) | relative |")
+        w("|---|---|---|---|---|---|---|---|")
+        for row in res["angle_blocks"]:
+            for k, view in (("sheet_view_deg", "sheet"), ("edge_view_deg", "edge")):
+                blocks = lambda b: ", ".join(f"{v:.1f}" if k == "sheet_view_deg" else f"{v:.2f}" for v in b[k]["per_block"])
+                d = row[k]
+                w(f"| {row['run']} | {row['reference']} | {view} | {blocks(row['run_blocks'])} | {blocks(row['reference_blocks'])} | "
+                  f"{d['difference']:+.2f} | {d['se']:.2f} | {100 * d['relative']:+.1f} % |")
+        w("")
+        row = res["angle_blocks"][0]
+        sv, ev = row["sheet_view_deg"], row["edge_view_deg"]
+        ref_sheet = row["reference_blocks"]["sheet_view_deg"]["mean"]
+        bound = 0.02 * ref_sheet
+        text = (f"For the issue's comparison ({row['run']} against {row['reference']}) the sheet-view angle differs by "
+                f"{sv['difference']:+.2f}° ({abs(sv['difference']) / sv['se']:.1f} standard errors); the 2 % bound is "
+                f"{bound:.2f}°, ")
+        text += ("less than twice the standard error of the difference: one run of each cannot tell whether the quarter "
+                 "meets it. " if bound < 2 * sv["se"] else "more than twice the standard error of the difference. ")
+        text += (f"The edge-view angle differs by {ev['difference']:+.2f}° ({abs(ev['difference']) / ev['se']:.1f} standard "
+                 "errors)")
+        text += (": far beyond its noise, it is the plane between the jets holding the sheet flat (no flapping), the "
+                 "physics the quarter leaves out.\n" if abs(ev["difference"]) > 3 * ev["se"] else ", within its noise.\n")
+        w(text)
     w("![mean deviation from Hasson & Peck at 5 d against wall time](jets/symmetry_speed_error.png)\n")
     w("Does the near-field deviation fall with resolution? The yz quarter with the 10 d outflow, down to Δx = 0.1 mm "
       "(d/Δx = 20): the largest deviation from Hasson & Peck over |φ| ≤ 30°, with φ of the crossing point (the issue's "
@@ -255,14 +330,10 @@ def render(res) -> list[str]:
     w("The position-binned deviation at 3 d does not fall from 0.15 to 0.1 mm (0.25 to 0.27): it is the near-field "
       "geometry described above, not resolution. Binned by the crossing velocity, the deviation halves with each "
       "refinement, to 3-4 % at 0.1 mm.\n")
-    w("A finer default (measured by hand, not by this script: `sphjet run` against `sphjet run --set dx=0.0002 --set "
-      "symmetry=yz --set outflow_radius=0.02`, back to back, idle, 20 ms, the mean deviation from the run's own jets "
-      "section). Session 12: today's default ran in 35.9 s with a mean deviation of 0.377 at 5 d, the candidate in 69.1 s "
-      "with 0.148. Session 13, with the twin pairs computed once: the default in 32.9 s (0.377, the same frames), the "
-      "candidate in 65.1 s with 0.107 (the summation order changed, and the sheet's deviation moves by more than the "
-      "control's 0.014 with it). The candidate is accurate enough but 1.98 times slower, so the default is unchanged: "
-      "the quarter's sheet, which lies in the plane between the jets, carries one mirror image per particle, and each "
-      "image costs a neighbour search.\n")
+    w("A finer default: the candidates are measured back to back by `scripts/default_candidates.py` (the section "
+      "\"A finer default: candidates\" below). Sessions 12 and 13 measured the 0.2 mm quarter with the 10 d outflow "
+      "by hand at 1.92 and 1.98 times the default's wall time; the quarter's sheet, which lies in the plane between the "
+      "jets, carries one mirror image per particle, and each image costs a neighbour search.\n")
     for r in res["runs"]:
         if r.get("picture"):
             label = {"none": "full domain", "z": "z half", "yz": "yz quarter, unfolded"}[r["symmetry"]]
