@@ -279,6 +279,12 @@ def write_report(res):
         import symmetry_study
 
         L += symmetry_study.render(json.loads(sym.read_text()))
+    # The finer-default candidates (scripts/default_candidates.py), likewise.
+    cand = ROOT / "docs" / "jets" / "default_candidates.json"
+    if cand.exists():
+        import default_candidates
+
+        L += default_candidates.render(json.loads(cand.read_text()))
     # The surface-tension comparison (scripts/sigma_study.py), likewise.
     sig = ROOT / "docs" / "jets" / "sigma.json"
     if sig.exists():
