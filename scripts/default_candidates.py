@@ -117,6 +117,28 @@ def render(res) -> list[str]:
             f"{r['command_wall_seconds']:.1f} | {ratio:.2f} | {r['hp_dev_5d']:.3f} | {win} |"
         )
     L.append("")
+    done = [r for r in runs if "wall_seconds" in r and r["name"] != "default"]
+    if base and done:
+        ratio = lambda r: r["wall_seconds"] / base["wall_seconds"]
+        spread = lambda r: [r["hp_dev_5d"], *(v for v in r["hp_dev_5d_by_window_end_ms"].values() if v is not None)]
+        fast = [r for r in done if ratio(r) <= 1.0]
+        accurate = [r for r in done if max(spread(r)) <= TARGET]
+        both = [r for r in fast if r in accurate]
+        if both:
+            L.append("Within the default's wall time and the accuracy asked over every window: "
+                     + ", ".join(r["name"] for r in both) + ".")
+        else:
+            parts = ["No candidate is both as fast as the default and within the accuracy asked over every window."]
+            if fast:
+                parts.append(f"Those no slower than the default deviate by {min(min(spread(r)) for r in fast):.3f} or more.")
+            near = [r for r in done if min(spread(r)) <= TARGET]
+            if near:
+                parts.append("Those that reach the bound over some window ("
+                             + ", ".join(f"{r['name']}: {min(spread(r)):.3f} to {max(spread(r)):.3f}" for r in near)
+                             + f") take {min(ratio(r) for r in near):.2f} times the default's wall time or more, and the window alone "
+                             "moves their deviation across the bound.")
+            L.append(" ".join(parts))
+        L.append("")
     return L
 
 

@@ -3,8 +3,10 @@ of the impinging jets with surface tension.
 
     python3 scripts/spray_report.py [--reuse-only]
 
-Runs `closed-rim-jets` at each (We, Δx) of MATRIX through this checkout's release binary
-(target/release/sphjet, else the console script) into out/spray-report/<name>, post-processes
+Runs `closed-rim-jets` at each (We, Δx) of MATRIX, `fluid-chain` at each Δx of CHAIN_DX and
+`impinging-jets` with σ at the paper's speeds on each (Δx, domain) of PAPER_RUNGS, through this
+checkout's release binary (target/release/sphjet, else the console script) into
+out/spray-report/<name>, post-processes
 each folder (`sphjet.post.post_process`: summary.json's `closed_sheet` and `spray` sections,
 spray.png, views.png), and renders docs/spray.md with its pictures under docs/spray/. A
 finished run of the same command is reused (delete its folder to rerun); --reuse-only runs
@@ -46,11 +48,15 @@ MATRIX = [
 # The same jets without surface tension at the coarse Δx (a control: what σ changes). `weber`
 # needs σ, so the control gives We = 4's jet speed instead.
 CONTROL = {"weber": 4.0, "dx": 0.0002, "t_end": 0.05}
-# The paper's three speeds with σ (impinging-jets, full domain) at two resolutions; each run
-# lasts as many transits as 16 ms at 4.7 m/s (t_end and the output interval scale as 1/V).
+# The paper's three speeds with σ (impinging-jets) on a ladder of (Δx, domain) rungs; each run
+# lasts as many transits as 16 ms at 4.7 m/s (t_end and the output interval scale as 1/V). The
+# full domain at 0.15 mm would take about 40 min a speed here, so the finest rung is the yz
+# quarter, and the quarter also runs at 0.2 mm to measure what the quarter itself changes.
 PAPER_SPEEDS = [4.7, 13.6, 32.6]
-PAPER_DX = [0.0003, 0.0002]
+PAPER_RUNGS = [(0.0003, "none"), (0.0002, "none"), (0.0002, "yz"), (0.00015, "yz")]
 SIGMA = 0.0728
+# Sanjay & Das (2017)'s fluid chain (`fluid-chain`, the yz quarter) at R_j/Δx = 5 and 6.25.
+CHAIN_DX = [0.0005, 0.0004]
 JETS_RUNS = ["sigma0_none_dx0.3mm", "sigma0.0728_none_dx0.3mm", "sigma0_yz_dx0.15mm", "sigma0.0728_yz_dx0.15mm"]
 
 
@@ -62,21 +68,38 @@ def closed_overrides(we, dx, t_end, outflow):
     return {"weber": we, "dx": dx, "t_end": t_end, "outflow_radius": outflow}
 
 
-def paper_name(v, dx):
-    return f"paper_v{v:g}_dx{dx * 1e3:g}mm"
+def paper_name(v, dx, symmetry="none"):
+    return f"paper_v{v:g}_dx{dx * 1e3:g}mm" + ("" if symmetry == "none" else f"_{symmetry}")
 
 
-def paper_overrides(v, dx):
+def paper_overrides(v, dx, symmetry="none"):
     scale = 4.7 / v
-    return {"jet_speed": v, "dx": dx, "sigma": SIGMA, "t_end": round(0.016 * scale, 6), "output_interval": round(0.0005 * scale, 7)}
+    ov = {"jet_speed": v, "dx": dx, "sigma": SIGMA, "t_end": round(0.016 * scale, 6), "output_interval": round(0.0005 * scale, 7)}
+    if symmetry != "none":
+        ov["symmetry"] = symmetry
+    return ov
 
 
 def jet_speed(we, sigma=0.0728, rho0=998.2, r_j=0.001):
     return math.sqrt(we * sigma / (rho0 * r_j))
 
 
+# A paper-speed run that fails this late (a fraction of t_end) is measured on the frames it has:
+# its window, the last 40 % of the time it reached, is still nearly the planned one.
+MEASURE_FAILED_AFTER = 0.9
+
+
+def measurable(summary):
+    """Whether a run's frames can be measured: it completed, or it failed after
+    MEASURE_FAILED_AFTER of its end time."""
+    if summary.get("status") == "completed":
+        return True
+    return str(summary.get("status", "")).startswith("failed") and summary["time"] >= MEASURE_FAILED_AFTER * summary["t_end"]
+
+
 def run(out, scene, overrides, reuse_only):
-    """Run (or reuse) one scene into ``out`` and post-process it; returns its summary or None."""
+    """Run (or reuse) one scene into ``out`` and post-process it (a late failure too:
+    :func:`measurable`); returns its summary or None."""
     from sphjet.post import post_process
 
     args = ["sphjet", "run", scene, "--out", str(out)] + [a for k, v in overrides.items() for a in ("--set", f"{k}={v}")]
@@ -96,7 +119,7 @@ def run(out, scene, overrides, reuse_only):
             return None
         cmd_file.write_text(" ".join(args))
     summary = json.loads((out / "summary.json").read_text())
-    if summary.get("status") == "completed" and "spray" not in summary:
+    if measurable(summary) and "spray" not in summary:
         post_process(out)
         summary = json.loads((out / "summary.json").read_text())
     return summary
@@ -179,51 +202,78 @@ def exponent(coarse, fine, ratio):
     return math.log(coarse / fine) / math.log(ratio)
 
 
+DOMAIN_WORDS = {"none": "full", "yz": "yz quarter"}
+
+
+def paper_measures(rec):
+    """(D32, breakup length) of one paper-speed run, None where missing."""
+    sp = rec.get("spray") or {}
+    return (sp.get("drops") or {}).get("D32"), (sp.get("breakup_length") or {}).get("mean")
+
+
 def paper_section(paper):
     lines = [
         "## The paper's speeds with surface tension",
         "",
-        f"`sphjet run impinging-jets --set sigma={SIGMA} --set jet_speed=V --set dx=Δx` on the full domain, for as",
-        "many transits as 16 ms at 4.7 m/s (t_end 16, 5.5 and 2.3 ms). Drops are the connected components",
+        f"`sphjet run impinging-jets --set sigma={SIGMA} --set jet_speed=V --set dx=Δx [--set symmetry=yz]`, for as",
+        "many transits as 16 ms at 4.7 m/s (t_end 16, 5.5 and 2.3 ms), on the full domain at Δx = 0.3 and",
+        "0.2 mm and on the yz quarter (unfolded into the full flow for every measure) at 0.2 and 0.15 mm: the",
+        "full domain at 0.15 mm would take about 40 minutes a speed on this machine. The two domains at",
+        "0.2 mm show what the quarter itself changes: it keeps the sheet in the plane between the jets, so",
+        "antisymmetric motion (flapping) cannot develop. Drops are the connected components",
         "(link 1.5 Δx) of the post-impingement liquid not attached to the sheet, pooled over the last 40 % of",
         "the run; resolved drops have at least 14 particles (D ≥ 3 Δx); ligaments are resolved drops of",
         "elongation ≥ 3 (a rod at least 2.6 diameters long); the breakup length is the intact sheet's reach.",
         "",
-        "| V (m/s) | Δx (mm) | particles | wall time | resolved drops | D32 (mm) | D32/Δx | Dv50 (mm) | ligaments per frame | breakup length (mm) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| V (m/s) | Δx (mm) | domain | particles | wall time | resolved drops | D32 (mm) | D32/Δx | Dv50 (mm) | ligaments per frame | breakup length (mm) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for rec in paper:
+        head = f"| {rec['speed']:g} | {rec['dx'] * 1e3:g} | {DOMAIN_WORDS[rec['symmetry']]}"
         if rec.get("spray") is None:
-            lines.append(f"| {rec['speed']:g} | {rec['dx'] * 1e3:g} | not run | | | | | | | |")
+            lines.append(f"{head} | not run | | | | | | | |")
             continue
         row = drop_row("", rec["spray"]).split(" | ", 1)[1]
-        lines.append(f"| {rec['speed']:g} | {rec['dx'] * 1e3:g} | {rec['n_particles']} | {rec['wall_seconds']:.0f} s | {row}")
+        wall = f"{rec['wall_seconds']:.0f} s" + (f" (failed at {rec['failed_at'] * 1e3:.2f} ms*)" if rec.get("failed_at") else "")
+        lines.append(f"{head} | {rec['n_particles']} | {wall} | {row}")
+    failed = [r for r in paper if r.get("failed_at")]
+    if failed:
+        lines += [""] + [
+            f"\\* {r['speed']:g} m/s, {r['dx'] * 1e3:g} mm, {DOMAIN_WORDS[r['symmetry']]}: the run stopped at {r['failed_at'] * 1e3:.3f} ms of "
+            f"{r['t_end'] * 1e3:.3f} ms ({r['status'].split(': ', 1)[1]}); it is measured on its frames up to then, the window"
+            " the last 40 % of that time." for r in failed
+        ]
     lines += [
         "",
-        "**Converge or follow Δx?** The exponent p of measure ∝ Δx^p between the two resolutions",
-        "(p ≈ 1: the measure follows the particle spacing, resolution; p ≈ 0: converged):",
+        "**Converge or follow Δx?** The exponent p of measure ∝ Δx^p between two resolutions on the same",
+        "domain (p ≈ 1: the measure follows the particle spacing, resolution; p ≈ 0: converged), and the",
+        "quarter's value over the full domain's at 0.2 mm:",
         "",
-        "| V (m/s) | p of D32 | p of the breakup length | Yoon (2004) D, order of magnitude only |",
-        "|---|---|---|---|",
+        "| V (m/s) | p of D32, full 0.3 → 0.2 mm | quarter 0.2 → 0.15 mm | D32 quarter/full at 0.2 mm | p of the breakup length, full | quarter | breakup length quarter/full | Yoon (2004) D, order of magnitude only |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    ratio = PAPER_DX[0] / PAPER_DX[1]
+    by = {(r["speed"], r["dx"], r["symmetry"]): paper_measures(r) for r in paper}
     p_all = {"D32": [], "breakup": []}
     for v in PAPER_SPEEDS:
-        pair = [r for r in paper if r["speed"] == v and r.get("spray")]
-        p_d = p_b = None
-        if len(pair) == 2:
-            c, f = (r["spray"] for r in sorted(pair, key=lambda r: -r["dx"]))
-            p_d = exponent((c.get("drops") or {}).get("D32"), (f.get("drops") or {}).get("D32"), ratio)
-            p_b = exponent((c.get("breakup_length") or {}).get("mean"), (f.get("breakup_length") or {}).get("mean"), ratio)
-        lines.append(f"| {v:g} | {fmt(p_d)} | {fmt(p_b)} | {yoon_diameter(v) * 1e3:.2f} mm |")
-        p_all["D32"] += [p_d] if p_d is not None else []
-        p_all["breakup"] += [p_b] if p_b is not None else []
+        cells = {}
+        for which, (coarse, fine) in {"full": ((0.0003, "none"), (0.0002, "none")), "yz": ((0.0002, "yz"), (0.00015, "yz"))}.items():
+            c, f = by.get((v, *coarse), (None, None)), by.get((v, *fine), (None, None))
+            ratio = coarse[0] / fine[0]
+            cells[which] = [exponent(c[k], f[k], ratio) for k in (0, 1)]
+            p_all["D32"] += [cells[which][0]] if cells[which][0] is not None else []
+            p_all["breakup"] += [cells[which][1]] if cells[which][1] is not None else []
+        full, quarter = by.get((v, 0.0002, "none"), (None, None)), by.get((v, 0.0002, "yz"), (None, None))
+        rel = [None if full[k] is None or quarter[k] is None else quarter[k] / full[k] for k in (0, 1)]
+        lines.append(
+            f"| {v:g} | {fmt(cells['full'][0])} | {fmt(cells['yz'][0])} | {fmt(rel[0])} | {fmt(cells['full'][1])} | "
+            f"{fmt(cells['yz'][1])} | {fmt(rel[1])} | {yoon_diameter(v) * 1e3:.2f} mm |"
+        )
     if p_all["D32"] and p_all["breakup"]:
         lines += [
             "",
-            f"D32 falls with Δx as Δx^p, p = {min(p_all['D32']):.2f} to {max(p_all['D32']):.2f}: more slowly than Δx, so the drops are",
-            "not simply a few particles each, but not converged either. The breakup length grows as Δx falls",
-            f"(p = {min(p_all['breakup']):.2f} to {max(p_all['breakup']):.2f}): the finer sheet holds together longer before it thins",
+            f"D32 falls with Δx as Δx^p, p = {min(p_all['D32']):.2f} to {max(p_all['D32']):.2f} over the rungs: more slowly than Δx, so the",
+            "drops are not simply a few particles each, but not converged either. The breakup length grows as",
+            f"Δx falls (p = {min(p_all['breakup']):.2f} to {max(p_all['breakup']):.2f}): the finer sheet holds together longer before it thins",
             "below Δx, so at these resolutions the breakup length is resolution, not physics.",
         ]
     lines += [
@@ -236,7 +286,49 @@ def paper_section(paper):
     ]
     for rec in paper:
         if rec.get("picture"):
-            lines.append(f"![V = {rec['speed']:g} m/s, dx = {rec['dx'] * 1e3:g} mm]({rec['picture']})")
+            lines.append(f"![V = {rec['speed']:g} m/s, dx = {rec['dx'] * 1e3:g} mm, {DOMAIN_WORDS[rec['symmetry']]}]({rec['picture']})")
+    lines.append("")
+    return lines
+
+
+def chain_section(chain):
+    """The fluid chain's first link against resolution."""
+    lines = [
+        "## A fluid chain: Sanjay & Das (2017)'s base case",
+        "",
+        "`sphjet run fluid-chain --set dx=Δx`: two glycerol–water jets (ρ = 1192.9 kg/m³, μ = 0.039 Pa s,",
+        "σ = 0.0488 N/m), d = 5 mm, 60°, U = 0.554 m/s (Froude number 2.5 on the diameter; We = 37.5 and",
+        "Re = 85 on the diameter), gravity along the jets' bisector, the yz quarter, 150 ms. The first link",
+        "is measured as the closed sheets above (`analyse_closed_sheet`, last 40 % of the run): its length",
+        "is where its rims meet, from the impingement point along the bisector, its width the sheet's",
+        "widest extent in its plane before that.",
+        "",
+        "| Δx (mm) | R_j/Δx | particles | wall time | first link length / d (mean ± sd) | frames closed | width / d (mean ± sd) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for rec in chain:
+        c = rec.get("closed_sheet")
+        if c is None:
+            lines.append(f"| {rec['dx'] * 1e3:.3g} | {0.0025 / rec['dx']:.3g} | not run | | | | |")
+            continue
+        length, width = c["closure_over_Rj"], c.get("link_width_over_Rj") or {}
+        half = lambda v: None if v is None else v / 2  # over R_j → over d
+        lines.append(
+            f"| {rec['dx'] * 1e3:.3g} | {c['jet_radius_over_dx']:.3g} | {rec['n_particles']} | {rec['wall_seconds']:.0f} s | "
+            f"{fmt(half(length['mean']))} ± {fmt(half(length['std']))} | {length['frames_closed']}/{c['frames']} | "
+            f"{fmt(half(width.get('mean')))} ± {fmt(half(width.get('std')))} |"
+        )
+    lines += [
+        "",
+        "Against what: Sanjay & Das computed this case with Gerris (VOF, with air, a laminar jet profile,",
+        "jets 5 d long); their link dimensions are in their paper (Phys. Fluids 29:112101) and in data files",
+        "of their repository (VatsalSy/FluidChains) that its stored snapshot does not hold, so no published",
+        "value is put beside these. The scene's jets are plug flows 2 d long, and there is no air.",
+        "",
+    ]
+    for rec in chain:
+        if rec.get("picture"):
+            lines.append(f"![fluid chain, dx = {rec['dx'] * 1e3:.3g} mm]({rec['picture']})")
     lines.append("")
     return lines
 
@@ -259,7 +351,7 @@ def resolution_sentence(rows):
     return " ".join(parts) or "Only one resolution per Weber number has run."
 
 
-def render(records, control, jets, paper, machine):
+def render(records, control, jets, paper, chain, machine):
     lines = [
         "# Spray: closed-rim sheets and the jets' drops",
         "",
@@ -345,6 +437,7 @@ def render(records, control, jets, paper, machine):
             "  measurement of a water chain at these conditions would settle it; none is in the references.",
             "",
         ]
+    lines += chain_section(chain)
     lines += paper_section(paper)
     lines += ["## The jets' spray with and without surface tension", ""]
     if jets:
@@ -380,9 +473,9 @@ def main():
         for we, dx, t_end, outflow in sorted(MATRIX, key=lambda m: -m[1]):
             if dx == max(m[1] for m in MATRIX):
                 run(runs_dir / name_of(we, dx), "closed-rim-jets", closed_overrides(we, dx, t_end, outflow), False)
-        for v in PAPER_SPEEDS:
-            for dx in PAPER_DX:
-                run(runs_dir / paper_name(v, dx), "impinging-jets", paper_overrides(v, dx), False)
+        for dx, sym in PAPER_RUNGS:
+            for v in PAPER_SPEEDS:
+                run(runs_dir / paper_name(v, dx, sym), "impinging-jets", paper_overrides(v, dx, sym), False)
     records = []
     for we, dx, t_end, outflow in MATRIX:
         name = name_of(we, dx)
@@ -409,17 +502,29 @@ def main():
         control = {"wall_seconds": s["wall_seconds"], "picture": "spray/control_sigma0.png"}
     paper = []
     for v in PAPER_SPEEDS:
-        for dx in PAPER_DX:
-            name = paper_name(v, dx)
-            ov = paper_overrides(v, dx)
+        for dx, sym in PAPER_RUNGS:
+            name = paper_name(v, dx, sym)
+            ov = paper_overrides(v, dx, sym)
             s = run(runs_dir / name, "impinging-jets", ov, a.reuse_only)
-            rec = {"name": name, "speed": v, "dx": dx, "t_end": ov["t_end"]}
-            if s and s.get("status") == "completed":
+            rec = {"name": name, "speed": v, "dx": dx, "symmetry": sym, "t_end": ov["t_end"]}
+            if s and measurable(s):
                 rec.update(spray=s.get("spray"), n_particles=s["n_particles"], wall_seconds=s["wall_seconds"])
+                if s["status"] != "completed":
+                    rec.update(failed_at=s["time"], status=s["status"])
                 if (runs_dir / name / "spray.png").exists():
                     shutil.copy(runs_dir / name / "spray.png", PICS / f"{name}.png")
                     rec["picture"] = f"spray/{name}.png"
             paper.append(rec)
+    chain = []
+    for dx in CHAIN_DX:
+        name = f"chain_dx{dx * 1e3:.3g}mm"
+        s = run(runs_dir / name, "fluid-chain", {"dx": dx}, a.reuse_only)
+        rec = {"name": name, "dx": dx}
+        if s and s.get("status") == "completed":
+            rec.update(closed_sheet=s.get("closed_sheet"), n_particles=s["n_particles"], wall_seconds=s["wall_seconds"])
+            views(runs_dir / name, PICS / f"{name}.png", f"fluid-chain, R_j/Δx = {0.0025 / dx:.3g}, t = {s['time'] * 1e3:.0f} ms")
+            rec["picture"] = f"spray/{name}.png"
+        chain.append(rec)
     jets = []
     for name in JETS_RUNS:
         out = Path(a.jets_dir) / name
@@ -438,9 +543,9 @@ def main():
             sp["picture_doc"] = f"spray/{name}.png"
         jets.append((name, sp))
     machine = f"{os.cpu_count()} CPUs, {platform.processor() or platform.machine()}"
-    (DOCS / "spray.md").write_text(render(records, control, jets, paper, machine))
+    (DOCS / "spray.md").write_text(render(records, control, jets, paper, chain, machine))
     (PICS / "results.json").write_text(
-        json.dumps({"closed_rim": records, "control": control, "jets": jets, "paper_speeds": paper}, indent=1, default=float)
+        json.dumps({"closed_rim": records, "control": control, "chain": chain, "jets": jets, "paper_speeds": paper}, indent=1, default=float)
     )
     print("wrote", DOCS / "spray.md")
 

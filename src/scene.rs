@@ -817,6 +817,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("sheet-retraction-2d", include_str!("../cases/sheet-retraction-2d.toml")),
     ("rayleigh-plateau-3d", include_str!("../cases/rayleigh-plateau-3d.toml")),
     ("closed-rim-jets", include_str!("../cases/closed-rim-jets.toml")),
+    ("fluid-chain", include_str!("../cases/fluid-chain.toml")),
 ];
 
 /// Short names for the settings users change most, mapped to their dotted paths.

@@ -23,6 +23,7 @@ COARSE = {
     "sheet-retraction-2d": {"dx": 5e-5},
     "rayleigh-plateau-3d": {"dx": 1.5e-4},
     "closed-rim-jets": {"dx": 4e-4},
+    "fluid-chain": {"dx": 1e-3},
 }
 
 

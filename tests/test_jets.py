@@ -224,6 +224,13 @@ def test_closed_rim_jets_report_their_sheet_against_taylor(run_cli, tmp_path):
     assert c["taylor_closure_over_Rj"] == pytest.approx(6 * 0.125 / (2 * (1 - math.cos(math.radians(30))) ** 2))
     assert len(c["phi_deg"]) == len(c["edge_over_Rj"]) == len(c["taylor_over_Rj"]) == 18
     assert c["frames"] == len(c["closure_per_frame"]) > 0
+    # The first link's width: its widest in-plane extent, at least the jets' own diameter
+    # (2 R_j, less the half spacing at each edge) where the sheet closed.
+    width = c["link_width_over_Rj"]
+    if c["closure_over_Rj"]["frames_closed"]:
+        assert width["mean"] >= 2 - 1 / c["jet_radius_over_dx"] and width["std"] >= 0
+    else:
+        assert width["mean"] is None
     # V = sqrt(We σ / (ρ0 R_j)) on every nozzle.
     v = math.sqrt(6 * 0.0728 / (998.2 * 0.001))
     assert all(n["speed"] == pytest.approx(v, rel=1e-12) for n in summary["nozzles"])

@@ -640,8 +640,10 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=Non
     to the jets' plane and through their bisector: normal +y, e1 = +x, e2 = +z), and the edge
     of the part upstream of that point is taken in φ bins (:func:`sheet_edge`). Returns the
     closure distance per frame (NaN where the sheet did not close) and its mean and spread over
-    the closed frames, the mean edge per bin of the closed frames, and both over the jet radius
-    beside :func:`sphjet.analysis.jets.taylor_rim` (averaged over each bin). ``half_angle``
+    the closed frames, the sheet's widest in-plane extent upstream of that point (the first
+    link's width, 2 max w) over the closed frames, and the mean edge per bin of the closed
+    frames, all over the jet radius and beside :func:`sphjet.analysis.jets.taylor_rim`
+    (averaged over each bin). ``half_angle``
     (radians) defaults to half the angle between the first two nozzles' directions.
     """
     out_dir = Path(out_dir)
@@ -659,20 +661,22 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=Non
     t_min, t_max = window or (0.6 * t_end, t_end)
     edges = np.radians(np.arange(-90.0, 90.0 + 0.5 * phi_step_deg, phi_step_deg))
     link = DEFAULT_LINK_OVER_DX * dx
-    closures, outlines = [], []
+    closures, outlines, widths = [], [], []
     for t, frame in read_frames(out_dir):
         if not t_min <= t <= t_max * (1 + 1e-12):
             continue
         sheet = _frame_drops(frame, link, centre)[3]
         if sheet is None:
             continue
-        end, _, _, _ = link_closure(sheet, plane, dx)
+        end, half_w, _, slabs = link_closure(sheet, plane, dx)
         closures.append((float(t), end))
         if math.isfinite(end):  # an open or broken sheet has no closed outline to compare
             outlines.append(sheet_edge(sheet[(sheet - centre) @ plane.e1 <= end], plane, edges))
+            widths.append(2.0 * float(np.nanmax(half_w[slabs <= end])))
     phi = 0.5 * (edges[1:] + edges[:-1])
     ends = np.array([c[1] for c in closures])
     finite = ends[np.isfinite(ends)]
+    widths = np.array(widths)
     edge = np.nanmean(np.array(outlines), axis=0) if outlines else np.full(len(phi), np.nan)
     taylor = bin_average(lambda p: taylor_rim(p, weber, half_angle), phi)
     return {
@@ -687,6 +691,8 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=Non
         "closure_over_Rj": {"mean": float(finite.mean() / r_j) if len(finite) else None,
                             "std": float(finite.std() / r_j) if len(finite) else None,
                             "frames_closed": int(len(finite))},
+        "link_width_over_Rj": {"mean": float(widths.mean() / r_j) if len(widths) else None,
+                               "std": float(widths.std() / r_j) if len(widths) else None},
         "taylor_closure_over_Rj": float(taylor_rim(0.0, weber, half_angle)),
         "phi_deg": np.degrees(phi).tolist(),
         "edge_over_Rj": [None if not math.isfinite(v) else float(v) for v in edge / r_j],
