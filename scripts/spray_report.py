@@ -57,6 +57,8 @@ PAPER_RUNGS = [(0.0003, "none"), (0.0002, "none"), (0.0002, "yz"), (0.00015, "yz
 SIGMA = 0.0728
 # Sanjay & Das (2017)'s fluid chain (`fluid-chain`, the yz quarter) at R_j/Δx = 5 and 6.25.
 CHAIN_DX = [0.0005, 0.0004]
+# The chain's views span ±30 mm (6 d) across the bisector; particles beyond are counted.
+CHAIN_VIEW_HALF_WIDTH = 30.0
 JETS_RUNS = ["sigma0_none_dx0.3mm", "sigma0.0728_none_dx0.3mm", "sigma0_yz_dx0.15mm", "sigma0.0728_yz_dx0.15mm"]
 
 
@@ -125,8 +127,10 @@ def run(out, scene, overrides, reuse_only):
     return summary
 
 
-def views(out, path, title, weber=None):
-    """Face-on (x-z) and side (x-y) views of the last frame, with Taylor's rim on the first."""
+def views(out, path, title, weber=None, half_width=None):
+    """Face-on (x-z) and side (x-y) views of the last frame, with Taylor's rim on the first;
+    ``half_width`` (mm) limits both views across the bisector. Returns how many fluid particles
+    lie beyond it (0 without a limit)."""
     from sphjet.analysis.jets import taylor_rim
     from sphjet.io import read_last_frame
     from sphjet.plots import _pyplot, _save
@@ -138,6 +142,8 @@ def views(out, path, title, weber=None):
     for ax, j, label in ((axes[0], 2, "z (mm): face-on, the sheet plane"), (axes[1], 1, "y (mm): edge-on, the jets' plane")):
         ax.scatter(x[:, 0], x[:, j], s=0.3, c="tab:blue", linewidths=0)
         ax.set_aspect("equal")
+        if half_width is not None:
+            ax.set_ylim(-half_width, half_width)
         ax.set_xlim(-6, max(30.0, 1.05 * float(x[:, 0].max())))
         ax.set_ylabel(label)
     if weber is not None:
@@ -149,6 +155,7 @@ def views(out, path, title, weber=None):
     fig.suptitle(title)
     _save(fig, path)
     plt.close(fig)
+    return 0 if half_width is None else int(np.count_nonzero(np.abs(x[:, 1:]).max(axis=1) > half_width))
 
 
 def fmt(v, spec=".2f"):
@@ -268,6 +275,17 @@ def paper_section(paper):
             f"| {v:g} | {fmt(cells['full'][0])} | {fmt(cells['yz'][0])} | {fmt(rel[0])} | {fmt(cells['full'][1])} | "
             f"{fmt(cells['yz'][1])} | {fmt(rel[1])} | {yoon_diameter(v) * 1e3:.2f} mm |"
         )
+    rels = [(by.get((v, 0.0002, "yz"), (None, None)), by.get((v, 0.0002, "none"), (None, None))) for v in PAPER_SPEEDS]
+    d_rel = [q[0] / f[0] for q, f in rels if q[0] and f[0]]
+    b_rel = [q[1] / f[1] for q, f in rels if q[1] and f[1]]
+    if d_rel and b_rel:
+        lines += [
+            "",
+            f"What the quarter changes at 0.2 mm: D32 is {min(d_rel):.2f} to {max(d_rel):.2f} of the full domain's, the breakup",
+            f"length {min(b_rel):.2f} to {max(b_rel):.2f}. So the quarter's finest rung carries D32 within {100 * max(abs(1 - r) for r in d_rel):.0f} % of the full domain's, but",
+            "its breakup length is its own (the sheet held in the plane between the jets tears sooner); the",
+            "breakup length's exponents are therefore taken on each domain separately.",
+        ]
     if p_all["D32"] and p_all["breakup"]:
         lines += [
             "",
@@ -298,26 +316,46 @@ def chain_section(chain):
         "",
         "`sphjet run fluid-chain --set dx=Δx`: two glycerol–water jets (ρ = 1192.9 kg/m³, μ = 0.039 Pa s,",
         "σ = 0.0488 N/m), d = 5 mm, 60°, U = 0.554 m/s (Froude number 2.5 on the diameter; We = 37.5 and",
-        "Re = 85 on the diameter), gravity along the jets' bisector, the yz quarter, 150 ms. The first link",
+        "Re = 85 on the diameter), gravity along the jets' bisector, the yz quarter, 250 ms, outflow at 30 d. The first link",
         "is measured as the closed sheets above (`analyse_closed_sheet`, last 40 % of the run): its length",
         "is where its rims meet, from the impingement point along the bisector, its width the sheet's",
         "widest extent in its plane before that.",
         "",
-        "| Δx (mm) | R_j/Δx | particles | wall time | first link length / d (mean ± sd) | frames closed | width / d (mean ± sd) |",
-        "|---|---|---|---|---|---|---|",
+        f"| Δx (mm) | R_j/Δx | particles | wall time | first link length / d (mean ± sd) | frames closed | width / d (mean ± sd) | particles beyond ±{CHAIN_VIEW_HALF_WIDTH:g} mm (last frame, unfolded) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for rec in chain:
         c = rec.get("closed_sheet")
         if c is None:
-            lines.append(f"| {rec['dx'] * 1e3:.3g} | {0.0025 / rec['dx']:.3g} | not run | | | | |")
+            lines.append(f"| {rec['dx'] * 1e3:.3g} | {0.0025 / rec['dx']:.3g} | not run | | | | | |")
             continue
         length, width = c["closure_over_Rj"], c.get("link_width_over_Rj") or {}
         half = lambda v: None if v is None else v / 2  # over R_j → over d
         lines.append(
             f"| {rec['dx'] * 1e3:.3g} | {c['jet_radius_over_dx']:.3g} | {rec['n_particles']} | {rec['wall_seconds']:.0f} s | "
             f"{fmt(half(length['mean']))} ± {fmt(half(length['std']))} | {length['frames_closed']}/{c['frames']} | "
-            f"{fmt(half(width.get('mean')))} ± {fmt(half(width.get('std')))} |"
+            f"{fmt(half(width.get('mean')))} ± {fmt(half(width.get('std')))} | {rec.get('beyond', '–')} |"
         )
+    done = [r for r in chain if r.get("closed_sheet")]
+    if done:
+        c = done[-1]["closed_sheet"]
+        closed, frames = c["closure_over_Rj"]["frames_closed"], c["frames"]
+        lines += [""]
+        if closed < 0.5 * frames:
+            lines.append(
+                f"At the finest rung the sheet closes in {closed} of {frames} frames: at these resolutions the first link is not a "
+                "steady closed link. The film between the rims thins below Δx and tears into holes before the rims meet "
+                "(pictures): the rims run on side by side and break into drops, as the jets' sheets without enough "
+                "resolution tear. A length in the table is that of the frames that closed."
+            )
+        ejecting = [r for r in done if r.get("beyond")]
+        if ejecting:
+            lines.append("")
+            lines.append(
+                "At " + ", ".join(f"R_j/Δx = {0.0025 / r['dx']:.3g}" for r in ejecting) + " single particles and small clusters "
+                "are also thrown far across the chain (the last column). Whether they are spray or a numerical ejection "
+                "(issue 16 records ejections in the 3-D surface-tension cases) is not separated here."
+            )
     lines += [
         "",
         "Against what: Sanjay & Das computed this case with Gerris (VOF, with air, a laminar jet profile,",
@@ -522,7 +560,8 @@ def main():
         rec = {"name": name, "dx": dx}
         if s and s.get("status") == "completed":
             rec.update(closed_sheet=s.get("closed_sheet"), n_particles=s["n_particles"], wall_seconds=s["wall_seconds"])
-            views(runs_dir / name, PICS / f"{name}.png", f"fluid-chain, R_j/Δx = {0.0025 / dx:.3g}, t = {s['time'] * 1e3:.0f} ms")
+            rec["beyond"] = views(runs_dir / name, PICS / f"{name}.png", f"fluid-chain, R_j/Δx = {0.0025 / dx:.3g}, t = {s['time'] * 1e3:.0f} ms",
+                                  half_width=CHAIN_VIEW_HALF_WIDTH)
             rec["picture"] = f"spray/{name}.png"
         chain.append(rec)
     jets = []
