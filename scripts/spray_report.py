@@ -212,6 +212,11 @@ def exponent(coarse, fine, ratio):
 DOMAIN_WORDS = {"none": "full", "yz": "yz quarter"}
 
 
+def picture_lines(recs, caption):
+    """Markdown pictures of the records that have one, captioned by ``caption(record)``."""
+    return [f"![{caption(r)}]({r['picture']})" for r in recs if r.get("picture")] + [""]
+
+
 def paper_measures(rec):
     """(D32, breakup length) of one paper-speed run, None where missing."""
     sp = rec.get("spray") or {}
@@ -302,11 +307,7 @@ def paper_section(paper):
         "magnitude, not a bound. Drops of 5 to 10 Δx cannot test it: the table says whether they follow Δx.",
         "",
     ]
-    for rec in paper:
-        if rec.get("picture"):
-            lines.append(f"![V = {rec['speed']:g} m/s, dx = {rec['dx'] * 1e3:g} mm, {DOMAIN_WORDS[rec['symmetry']]}]({rec['picture']})")
-    lines.append("")
-    return lines
+    return lines + picture_lines(paper, lambda r: f"V = {r['speed']:g} m/s, dx = {r['dx'] * 1e3:g} mm, {DOMAIN_WORDS[r['symmetry']]}")
 
 
 def chain_section(chain):
@@ -364,11 +365,7 @@ def chain_section(chain):
         "value is put beside these. The scene's jets are plug flows 2 d long, and there is no air.",
         "",
     ]
-    for rec in chain:
-        if rec.get("picture"):
-            lines.append(f"![fluid chain, dx = {rec['dx'] * 1e3:.3g} mm]({rec['picture']})")
-    lines.append("")
-    return lines
+    return lines + picture_lines(chain, lambda r: f"fluid chain, dx = {r['dx'] * 1e3:.3g} mm")
 
 
 def resolution_sentence(rows):
