@@ -1,0 +1,53 @@
+"""The report generator scripts/spray_report.py: the pieces that decide what the report says
+(which runs are measured, exponents, the chain's verdicts), on synthetic records. Loaded from
+its file, so the installed package is the one imported."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "spray_report.py"
+
+
+@pytest.fixture(scope="module")
+def report():
+    spec = importlib.util.spec_from_file_location("spray_report_under_test", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_late_failure_is_measured_and_an_early_one_is_not(report):
+    assert report.measurable({"status": "completed", "time": 0.01, "t_end": 0.02})
+    assert report.measurable({"status": "failed: step 9", "time": 0.0195, "t_end": 0.02})
+    assert not report.measurable({"status": "failed: step 9", "time": 0.01, "t_end": 0.02})
+    assert not report.measurable({"status": "interrupted", "time": 0.02, "t_end": 0.02})
+
+
+def test_exponent_of_a_measure_that_follows_dx(report):
+    assert report.exponent(2.0, 1.0, 2.0) == pytest.approx(1.0)
+    assert report.exponent(1.0, 1.0, 1.5) == pytest.approx(0.0)
+    assert report.exponent(None, 1.0, 2.0) is None and report.exponent(1.0, 0.0, 2.0) is None
+
+
+def chain_record(dx, closed, frames, beyond, length=10.0, width=3.0):
+    return {
+        "dx": dx, "n_particles": 100, "wall_seconds": 1.0, "beyond": beyond, "picture": f"spray/c{dx}.png",
+        "closed_sheet": {
+            "jet_radius_over_dx": 0.0025 / dx, "frames": frames,
+            "closure_over_Rj": {"mean": length if closed else None, "std": 0.5 if closed else None, "frames_closed": closed},
+            "link_width_over_Rj": {"mean": width if closed else None, "std": 0.1 if closed else None},
+        },
+    }
+
+
+def test_chain_section_reports_lengths_over_d_and_says_when_the_link_does_not_close(report):
+    text = "\n".join(report.chain_section([chain_record(0.0005, 2, 20, 8), chain_record(0.0004, 0, 20, 0)]))
+    assert "| 0.5 | 5 | 100 | 1 s | 5.00 ± 0.25 | 2/20 | 1.50 ± 0.05 | 8 |" in text  # over R_j halved: over d
+    assert "closes in 0 of 20 frames" in text
+    assert "At R_j/Δx = 5 single particles" in text and "R_j/Δx = 6.25 single" not in text
+    assert "![fluid chain, dx = 0.4 mm](spray/c0.0004.png)" in text
+    # A steady closed link gets no such verdict.
+    steady = "\n".join(report.chain_section([chain_record(0.0004, 18, 20, 0)]))
+    assert "closes in" not in steady and "single particles" not in steady
