@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -142,17 +140,6 @@ def render(res) -> list[str]:
     return L
 
 
-def cpu_model():
-    """The CPU's model name (as lscpu gives it), else the platform's machine type."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs-dir", default=str(ROOT / "out" / "default-candidates"))
@@ -160,12 +147,15 @@ def main():
     a = ap.parse_args()
     runs_dir = Path(a.runs_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
+    from sphjet.validation.measures import machine
+
+    host = machine()
     runs = [measure(name, ov, runs_dir, a.reuse_only) for name, ov in CANDIDATES]
     res = {
         "runs": runs,
         "window_ends": WINDOW_ENDS,
         "target": TARGET,
-        "machine": {"cpus": os.cpu_count(), "processor": cpu_model()},
+        "machine": {"cpus": host["cores"], "processor": host["cpu"]},
     }
     OUT_JSON.write_text(json.dumps(res, indent=1))
     jr.write_report(json.loads((ROOT / "docs" / "jets" / "results.json").read_text()))
