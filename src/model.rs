@@ -55,6 +55,7 @@ pub struct Model {
     pub eos: Tait,
     pub gravity: Vec<f64>,
     pub viscosity: Viscosity,
+    pub viscous_form: crate::scene::ViscousForm,
     pub artificial_viscosity: Option<ArtificialViscosity>,
     pub artificial_stress: Option<ArtificialStress>,
     pub xsph: Option<f64>,
@@ -106,6 +107,7 @@ impl Model {
             eos,
             gravity,
             viscosity,
+            viscous_form: s.terms.viscous_form,
             artificial_viscosity: av.enabled.then_some(ArtificialViscosity { alpha: av.alpha, beta: av.beta }),
             artificial_stress: s.terms.artificial_stress.resolved().map(|(l1, l2, n)| ArtificialStress {
                 lambda1: l1,
@@ -156,6 +158,9 @@ impl Model {
             Viscosity::Inviscid => {}
             Viscosity::Constant(_) => t.push("laminar_viscosity"),
             Viscosity::PowerLaw { .. } => t.extend(["laminar_viscosity", "power_law"]),
+        }
+        if self.viscosity != Viscosity::Inviscid && self.viscous_form == crate::scene::ViscousForm::MonaghanCleary {
+            t.push("monaghan_cleary_form");
         }
         if self.artificial_viscosity.is_some() {
             t.push("artificial_viscosity");

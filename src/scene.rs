@@ -371,6 +371,9 @@ pub struct Terms {
     /// Morris et al. (1997) laminar viscosity; active when the fluid has a viscosity.
     #[serde(default = "d_true")]
     pub laminar_viscosity: bool,
+    /// Which discrete operator the laminar viscosity is.
+    #[serde(default)]
+    pub viscous_form: ViscousForm,
     #[serde(default)]
     pub artificial_viscosity: ArtificialViscosity,
     #[serde(default)]
@@ -388,6 +391,7 @@ impl Default for Terms {
     fn default() -> Self {
         Self {
             laminar_viscosity: true,
+            viscous_form: ViscousForm::default(),
             artificial_viscosity: Default::default(),
             artificial_stress: Default::default(),
             xsph: Default::default(),
@@ -395,6 +399,22 @@ impl Default for Terms {
             shifting: Default::default(),
         }
     }
+}
+
+/// The laminar viscosity's pair operator. Both approximate η∇²v in the bulk of an
+/// incompressible flow; they differ in the dissipation a pure strain carries and at a free
+/// surface (docs/model.md).
+/// - `morris` (the default, the seed paper's; Morris, Fox & Zhu 1997): m_j (η_i + η_j)/(ρ_i ρ_j)
+///   v_ij r² F/(r² + 0.01h²), along v_ij. It dissipates η|∇v|², half of a pure strain's 2η e:e.
+/// - `monaghan-cleary` (Monaghan 1997; Cleary 1998): (D + 2) m_j (η_i + η_j)/(ρ_i ρ_j)
+///   (v_ij·x_ij) F x_ij/(r² + 0.01h²), along x_ij (central, so it conserves angular momentum).
+///   In the bulk η(∇²v + 2∇(∇·v)); it dissipates a pure strain's 2η e:e.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViscousForm {
+    #[default]
+    Morris,
+    MonaghanCleary,
 }
 
 /// Particle shifting (Sun et al. 2017, the δ+-SPH form of Lind et al. 2012): fluid particles

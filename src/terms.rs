@@ -81,6 +81,8 @@ pub struct PairConstants<const D: usize> {
     pub av_beta: f64,
     pub eps_h2: f64,
     pub visc_reg: f64,
+    /// The laminar viscosity is the Monaghan-Cleary form (else Morris's).
+    pub central_viscosity: bool,
     pub stress_exponent: f64,
     pub stress_inv_w_dx: f64,
     pub xsph_eps: f64,
@@ -107,6 +109,7 @@ impl<const D: usize> PairConstants<D> {
             av_beta: av.beta,
             eps_h2: 0.01 * m.h * m.h,
             visc_reg: 0.01 * m.h * m.h,
+            central_viscosity: m.viscous_form == crate::scene::ViscousForm::MonaghanCleary,
             stress_exponent: st.map_or(4.0, |s| s.exponent),
             stress_inv_w_dx: st.map_or(0.0, |s| s.inv_w_dx),
             xsph_eps: m.xsph.unwrap_or(0.0),
@@ -390,12 +393,24 @@ pub fn pressure<T: TermSet, const D: usize>(
     -(pair.grad_w * (other.m * bracket))
 }
 
-/// Morris et al. (1997) laminar viscosity: m_j (η_i + η_j)/(ρ_i ρ_j) v_ij r² F/(r² + 0.01h²);
-/// a wall shows its no-slip velocity and the own η twice.
+/// Laminar viscosity ([`crate::scene::ViscousForm`]): Morris et al. (1997), m_j (η_i + η_j)/(ρ_i
+/// ρ_j) v_ij r² F/(r² + 0.01h²), or Monaghan-Cleary, (D + 2) m_j (η_i + η_j)/(ρ_i ρ_j) (v_ij·x)
+/// F x/(r² + 0.01h²); a wall shows its no-slip velocity and the own η twice.
 #[inline(always)]
-pub fn laminar_viscosity<const D: usize>(pair: &Pair<D>, own: &Side<D>, other: &Side<D>) -> Vector<D> {
+pub fn laminar_viscosity<const D: usize>(
+    c: &PairConstants<D>,
+    pair: &Pair<D>,
+    own: &Side<D>,
+    other: &Side<D>,
+) -> Vector<D> {
     let eta_sum = if other.fluid { own.eta + other.eta } else { 2.0 * own.eta };
-    (own.v - other.v_visc) * (other.m * eta_sum / (own.rho * other.rho) * pair.morris)
+    let v = own.v - other.v_visc;
+    let coef = other.m * eta_sum / (own.rho * other.rho);
+    if c.central_viscosity {
+        pair.x * (coef * (D as f64 + 2.0) * v.dot(&pair.x) * pair.fw / (pair.r2 + c.visc_reg))
+    } else {
+        v * (coef * pair.morris)
+    }
 }
 
 /// XSPH (12) before the factor ε: −m_j v_ij W_ij/ρ̄_ij, fluid neighbours only.
@@ -420,7 +435,7 @@ pub fn add_pair_terms<T: TermSet, const D: usize>(
     }
     acc.a += pressure::<T, D>(c, pair, own, other);
     if T::VISCOSITY && (other.fluid || c.no_slip) {
-        acc.a += laminar_viscosity(pair, own, other);
+        acc.a += laminar_viscosity(c, pair, own, other);
     }
     if T::XSPH && other.fluid {
         acc.drift += xsph(pair, other);

@@ -20,4 +20,5 @@ mod run;
 mod shifting;
 mod surface_tension;
 mod symmetry;
+mod viscosity;
 mod walls;
