@@ -51,3 +51,38 @@ def test_chain_section_reports_lengths_over_d_and_says_when_the_link_does_not_cl
     # A steady closed link gets no such verdict.
     steady = "\n".join(report.chain_section([chain_record(0.0004, 18, 20, 0)]))
     assert "closes in" not in steady and "single particles" not in steady
+
+
+# scripts/viscous_forms.py: the table of the two viscous operators (docs/model.md).
+FORMS_SCRIPT = SCRIPT.parent / "viscous_forms.py"
+
+
+@pytest.fixture(scope="module")
+def forms():
+    spec = importlib.util.spec_from_file_location("viscous_forms_under_test", FORMS_SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_viscous_forms_cells_say_how_each_run_ended(forms):
+    blown = {"status": "blew up", "t_end": 0.0239, "laplace_pressure_error": float("nan"), "capillary_number": float("nan")}
+    assert forms.cell("laplace-2d", blown) == "no Δp; blew up at 23.9 ms"
+    ok = {"status": "ok", "t_end": 0.03, "laplace_pressure_error": 0.007, "capillary_number": 0.0096}
+    assert forms.cell("laplace-3d", ok) == "Δp 0.7 %, Ca 0.0096"
+    rp = {"status": "ok", "t_end": 0.025, "growth_rate": 263.4, "growth_rate_error": 0.0053, "pinch_off_time": 0.0165}
+    assert forms.cell("rayleigh-plateau-kr0.7", rp) == "s 263 /s (0.5 %), pinch-off 16.5 ms"
+
+
+def test_viscous_forms_refits_a_drop_from_its_series(forms):
+    """A synthetic damped cosine at the exact mode's ω and γ reads back as zero error."""
+    import numpy as np
+
+    from sphjet.validation import exact
+
+    mode = exact.viscous_drop_mode(2, 0.0728, 1000.0, 2e-5, 1e-3, 2)
+    t = np.arange(151) * 2e-4
+    q = 1e-8 * np.exp(mode.real * t) * np.cos(mode.imag * t)
+    rec = {"status": "ok", "t_end": 0.03, "moment": {"t": t.tolist(), "q": q.tolist()}, "r_eq_m": 1e-3}
+    m = forms.measures("drop-oscillation-2d", rec)
+    assert m["frequency"] < 2e-3 and m["damping rate"] < 0.02, m

@@ -30,6 +30,7 @@ from .exact import (
     laplace_pressure,
     rayleigh_frequency,
     taylor_culick,
+    viscous_drop_mode,
 )
 from .measures import Clock, record
 
@@ -174,14 +175,41 @@ def fit_damped_cosine(t, q, omega_guess, gamma_guess):
     return float(om[i]), float(ga[j]), math.sqrt(best / scale)
 
 
-def drop_oscillation(dim, res):
+def drop_fit(t, q, sigma, rho0, nu, r_eq, dim):
+    """Frequency and decay rate of a mode-2 moment series q(t) from a damped-cosine fit, against
+    the viscous drop's exact linear mode, Rayleigh's inviscid frequency and Lamb's rate."""
+    omega_r = rayleigh_frequency(2, sigma, rho0, r_eq, dim)
+    gamma_l = lamb_damping(2, nu, r_eq, dim)
+    mode = viscous_drop_mode(2, sigma, rho0, nu, r_eq, dim)
+    omega_x, gamma_x = mode.imag, -mode.real
+    om, ga, resid = fit_damped_cosine(np.asarray(t), np.asarray(q), omega_x, gamma_x)
+    return {
+        "errors": {
+            "frequency": abs(om / omega_x - 1),
+            "damping rate": abs(ga / gamma_x - 1),
+            "frequency against Rayleigh": abs(om / omega_r - 1),
+            "damping rate against Lamb": abs(ga / gamma_l - 1),
+            "fit residual": resid,
+        },
+        "omega": om,
+        "omega_exact": omega_x,
+        "omega_rayleigh": omega_r,
+        "damping_rate": ga,
+        "damping_rate_exact": gamma_x,
+        "damping_rate_lamb": gamma_l,
+    }
+
+
+def drop_oscillation(dim, res, overrides=None):
     """A drop of R = 1 mm, R/Δx = ``res``, started as an ellipse (prolate spheroid) of mode-2
-    amplitude ε at rest: the frequency of its mode-2 moment against Rayleigh's and the decay
-    rate against Lamb's, from a damped-cosine fit over the run."""
+    amplitude ε at rest: the frequency and decay rate of its mode-2 moment, from a damped-cosine
+    fit over the run, against the exact linear mode of a viscous drop (``exact.viscous_drop_mode``),
+    with Rayleigh's inviscid frequency and Lamb's small-viscosity rate beside them."""
     dx = R_DROP / res
     a = R_DROP * (1 + OSC_EPSILON)
     b = R_DROP / (1 + OSC_EPSILON) if dim == 2 else R_DROP / math.sqrt(1 + OSC_EPSILON)
     ov = {"dx": dx, "block.0.min": [-a] + [-b] * (dim - 1), "block.0.max": [a] + [b] * (dim - 1)}
+    ov.update(overrides or {})
     sim = Simulation.from_scene(f"drop-oscillation-{dim}d", ov)
     prm = sim.parameters
     sigma, rho0, mu = prm["surface_tension"], prm["rho0"], prm["viscosity"]
@@ -195,28 +223,19 @@ def drop_oscillation(dim, res):
 
     status, message = run_sampled(sim, clock, OSC_TIMES, sample)
     _, r_eq, _, _ = drop_state(sim)
-    omega_r = rayleigh_frequency(2, sigma, rho0, r_eq, dim)
-    gamma_l = lamb_damping(2, mu / rho0, r_eq, dim)
     t_arr, q_arr = np.array(t_s), np.array(q_s)
-    om, ga, resid = fit_damped_cosine(t_arr, q_arr, omega_r, gamma_l)
-    # A damped oscillator's frequency is sqrt(ω_R² − γ²): 0.7 % below ω_R at Lamb's γ (2-D),
-    # less at the γ the engine gives; the error is taken against ω_R itself.
-    err_f = abs(om / omega_r - 1)
-    err_d = abs(ga / gamma_l - 1)
+    fit = drop_fit(t_arr, q_arr, sigma, rho0, mu / rho0, r_eq, dim)
     return record(
         f"drop-oscillation-{dim}d",
         res,
         sim,
         clock,
-        "|ω/ω_Rayleigh − 1|, ω from a damped-cosine fit of the mode-2 moment",
-        err_f,
-        {"frequency": err_f, "damping rate": err_d, "fit residual": resid},
+        "|ω/ω_exact − 1|, ω from a damped-cosine fit of the mode-2 moment, ω_exact the viscous drop's linear mode",
+        fit["errors"]["frequency"],
+        fit["errors"],
         r_eq_m=r_eq,
         r_over_dx=r_eq / dx,
-        omega=om,
-        omega_rayleigh=omega_r,
-        damping_rate=ga,
-        damping_rate_lamb=gamma_l,
+        **{k: v for k, v in fit.items() if k != "errors"},
         moment={"t": t_arr.tolist(), "q": q_arr.tolist()},
         max_density_deviation=sim.diagnostics()["max_density_deviation"],
         status=status,
@@ -264,7 +283,7 @@ def rim_centroids(sim, thickness):
     return out[0], out[1]
 
 
-def sheet_retraction(res):
+def sheet_retraction(res, overrides=None):
     """A sheet of thickness e = 0.2 mm (e/Δx = ``res``) and length 6 mm, at rest with two free
     edges: the speed of each edge's rim, its centroid's retraction fitted over the second half of
     the run (the rim has formed by then), against Taylor–Culick's sqrt(2σ/(ρe)). The tips'
@@ -279,6 +298,7 @@ def sheet_retraction(res):
         "block.0.min": [-half_l, -0.5 * E_SHEET],
         "block.0.max": [half_l, 0.5 * E_SHEET],
     }
+    ov.update(overrides or {})
     sim = Simulation.from_scene("sheet-retraction-2d", ov)
     prm = sim.parameters
     v_tc = taylor_culick(prm["surface_tension"], prm["rho0"], E_SHEET)

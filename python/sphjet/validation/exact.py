@@ -4,6 +4,7 @@ the report all take their references from this module."""
 
 from __future__ import annotations
 
+import cmath
 import math
 
 import numpy as np
@@ -152,6 +153,59 @@ def lamb_damping(n, nu, radius, dim):
     2n(n−1)ν/R² in 2-D (the same boundary-layer argument for a cylinder's surface modes)."""
     k = (n - 1) * (2 * n + 1) if dim == 3 else 2 * n * (n - 1)
     return k * nu / radius**2
+
+
+def _drop_mode_determinant(s, n, sigma, rho, nu, radius, dim):
+    """Determinant of the two free-surface conditions (no tangential stress; normal stress
+    against the curvature's pull) for a normal mode e^{st} of mode n of a viscous drop in
+    vacuum. The velocity is a potential part ∇(A r^n Y) and a vortical part that diffuses,
+    B J_n(kr) (2-D: a stream function) or B j_n(kr) (3-D: a poloidal field), k² = −s/ν; the
+    pressure is −ρ s φ. 2-D: Y = cos nθ; 3-D: Y = P_n(cos θ) (Chandrasekhar 1959, Reid 1960)."""
+    from scipy.special import jv, jvp, spherical_jn
+
+    mu = rho * nu
+    k = cmath.sqrt(-s / nu)
+    x = k * radius
+    r = radius
+    if dim == 2:
+        j, jp = jv(n, x), jvp(n, x)
+        # u_r = n A r^{n-1} + n B J/r; curvature change (n² − 1) ζ/R².
+        ur_a, ur_b = n * r ** (n - 1), n * j / r
+        dur_a, dur_b = n * (n - 1) * r ** (n - 2), n * (k * jp / r - j / r**2)
+        tan_a, tan_b = -2 * n * (n - 1) * r ** (n - 2), 2 * k * jp / r + (k * k - 2 * n * n / r**2) * j
+        curv = n * n - 1
+    else:
+        j, jp = spherical_jn(n, x), spherical_jn(n, x, derivative=True)
+        # u_r = n A r^{n-1} + n(n+1) B j/r; curvature change (n − 1)(n + 2) ζ/R².
+        ur_a, ur_b = n * r ** (n - 1), n * (n + 1) * j / r
+        dur_a, dur_b = n * (n - 1) * r ** (n - 2), n * (n + 1) * (k * jp / r - j / r**2)
+        tan_a, tan_b = 2 * (n - 1) * r ** (n - 2), -2 * k * jp / r + (2 * (n * n + n - 1) / r**2 - k * k) * j
+        curv = (n - 1) * (n + 2)
+    c = sigma * curv / (s * r * r)  # ζ = u_r/s
+    norm_a = rho * s * r**n + 2 * mu * dur_a + c * ur_a
+    norm_b = 2 * mu * dur_b + c * ur_b
+    return tan_a * norm_b - tan_b * norm_a
+
+
+def viscous_drop_mode(n, sigma, rho, nu, radius, dim):
+    """The exact linear normal mode of an oscillating viscous drop in vacuum: s = −γ + iω, the
+    root of ``_drop_mode_determinant`` reached from Lamb's γ and Rayleigh's ω (secant
+    iteration). Its small-ν limit is Lamb's rate and Rayleigh's frequency; its 3-D large-ν
+    limit is the creeping relaxation s = −20σ/(19μR) for n = 2 (tests/test_validation.py).
+    At the drop cases' ν = 2e-5 m²/s and R = 1 mm, γ is 0.855 (2-D) and 0.842 (3-D) of
+    Lamb's, which is only the first term in sqrt(ν/(ωR²)) of this."""
+    s0 = complex(-lamb_damping(n, nu, radius, dim), rayleigh_frequency(n, sigma, rho, radius, dim))
+    s1 = s0 * (1 + 1e-3)
+    f0 = _drop_mode_determinant(s0, n, sigma, rho, nu, radius, dim)
+    f1 = _drop_mode_determinant(s1, n, sigma, rho, nu, radius, dim)
+    for _ in range(100):
+        if f1 == f0:
+            break
+        s0, f0, s1 = s1, f1, s1 - f1 * (s1 - s0) / (f1 - f0)
+        f1 = _drop_mode_determinant(s1, n, sigma, rho, nu, radius, dim)
+        if abs(s1 - s0) <= 1e-13 * abs(s1):
+            return s1
+    raise ArithmeticError(f"viscous_drop_mode: no root for n={n}, nu={nu}, R={radius}, dim={dim}")
 
 
 E_SHEET = 2e-4  # thickness of the retracting sheet (m)

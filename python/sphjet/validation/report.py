@@ -92,8 +92,8 @@ REFERENCES = {
     "power-law-n1.5": "the same, n = 1.5",
     "laplace-2d": "Laplace: Δp = σ/R, R from the drop's area",
     "laplace-3d": "Laplace: Δp = 2σ/R, R from the drop's volume",
-    "drop-oscillation-2d": "Rayleigh (1879): ω² = n(n²−1) σ/(ρR³), n = 2; damping 2n(n−1)ν/R² (Lamb's argument)",
-    "drop-oscillation-3d": "Rayleigh (1879): ω² = n(n−1)(n+2) σ/(ρR³), n = 2; damping (n−1)(2n+1)ν/R² (Lamb 1932)",
+    "drop-oscillation-2d": "the viscous drop's exact linear mode n = 2 (a cylinder's plane modes, derived as Reid 1960 does a sphere's); its limits Rayleigh (1879), ω² = n(n²−1) σ/(ρR³), and Lamb's 2n(n−1)ν/R²",
+    "drop-oscillation-3d": "the viscous drop's exact linear mode n = 2 (Chandrasekhar 1959, Reid 1960); its limits Rayleigh (1879), ω² = n(n−1)(n+2) σ/(ρR³), and Lamb (1932), (n−1)(2n+1)ν/R²",
     "rayleigh-plateau-kr0.5": "Rayleigh (1878): s² = σ/(ρR³) kR (1 − k²R²) I1(kR)/I0(kR), kR = 0.5",
     "rayleigh-plateau-kr0.7": "Rayleigh (1878): the same, kR = 0.7 (near the fastest mode, 0.697)",
     "sheet-retraction-2d": "Taylor (1959), Culick (1960): V = sqrt(2σ/(ρe))",
@@ -336,13 +336,15 @@ def _notes(name, recs, s):
                 "(standard deviation) of one radius at the end."
             )
     if name.startswith("drop-oscillation-"):
+        met = abs(fin["damping_rate"] / fin["damping_rate_exact"] - 1) <= 0.2
         lines.append(
-            f"At {fin['resolution']} across ω = {fin['omega']:.1f} rad/s against Rayleigh's {fin['omega_rayleigh']:.1f}; the fitted decay "
-            f"rate is {fin['damping_rate']:.1f} /s against Lamb's {fin['damping_rate_lamb']:.1f} /s, so the issue's 20 % bound on the damping "
-            "is **not met** at any rung: the engine damps the drop's oscillation at a fraction of the physical rate. A likely cause, not "
-            "tested here: the mode's velocity field is linear, so the Morris viscous term (a Laplacian) vanishes in the bulk, and the "
-            "dissipation that the stress-free surface carries in the real flow is not represented at a truncated kernel. The viscosity is 20 times water's: at 10 times, a growing surface "
-            "instability blew the R = 15 Δx drop up after 22 ms."
+            f"At {fin['resolution']} across ω = {fin['omega']:.1f} rad/s against the exact mode's {fin['omega_exact']:.1f} "
+            f"(Rayleigh's inviscid {fin['omega_rayleigh']:.1f}); the fitted decay rate is {fin['damping_rate']:.1f} /s against the "
+            f"exact mode's {fin['damping_rate_exact']:.1f} /s (Lamb's {fin['damping_rate_lamb']:.1f} /s is its limit as sqrt(ν/(ωR²)) → 0; "
+            f"at this viscosity, 20 times water's, the exact rate is {fin['damping_rate_exact'] / fin['damping_rate_lamb']:.3f} of it), "
+            f"so the issue's 20 % bound on the damping is {'met' if met else '**not met**'} "
+            f"({_pct(fin['errors']['damping rate'], '.1f')}). The viscous term is Monaghan–Cleary's (`terms.viscous_form`): "
+            "Morris's operator dissipates half of a pure strain's 2η e:e (tests/engine/viscosity.rs), and the mode-2 flow is one."
         )
     if name.startswith("rayleigh-plateau-"):
         for r in recs:
@@ -560,10 +562,8 @@ def write_report(docs, out, records, summaries, stability, claims, info):
         "taylor-green": "with shifting and δ-SPH the vortex is kept, but an extra dissipation remains (pressure noise of the weakly compressible scheme)",
         "hydrostatic": "pressure noise of the compressed lattice that density diffusion does not remove at this resolution",
         "dam-break": "the computed front converges ahead of both experiments (gate removal and floor conditions of the experiments are not modelled); no time shift applied",
-        "laplace-3d": "the finest drop blew up at 25 ms, inside the averaging window (a particle thrown out of the domain): a growing surface instability of the free-surface force (issue 16); 9.3 % at 10 across",
-        "rayleigh-plateau-kr0.5": "at R = 9 Δx the mode grows smoothly at about twice Rayleigh's rate (the cause is not found) and the column blows up at 9.6 ms, before the mode reaches 0.3 R; at R = 6 Δx the rate is within 1.8 % and the column pinches off (18 ms) before it blows up (19 ms): the 3-D free-surface force's surface instability, which sets in sooner at finer resolution (as laplace-3d's at 16 across)",
-        "rayleigh-plateau-kr0.7": "at R = 9 Δx the mode grows smoothly at about twice Rayleigh's rate (ζ from 0.04 R to 0.29 R between 6 and 10 ms) and the column blows up at 10.6 ms; at R = 6 Δx the rate is within 1.9 % and the column pinches off (16 ms) before it blows up (18 ms): the same surface instability as at kR = 0.5",
-        "drop-oscillation-3d": "ω is high and not yet converging from 10 to 16 across; the surface force's 3.7 % excess on a smooth sphere at 16 across (tests/engine/surface_tension.rs) accounts for about 2 % of it",
+        "laplace-3d": "the finest drop blew up at 25 ms, inside the averaging window (a particle thrown out of the domain): a growing surface instability of the free-surface force (issue 16); 9.3 % at 10 across. With Monaghan–Cleary's viscous operator it runs to 30 ms, Δp 6.2 % high, but with a particle moving at 1.3 m/s by then (capillary number 0.91; docs/model.md)",
+        "drop-oscillation-3d": "ω is above the exact mode's and not converging from 10 to 16 across (10.1 %, 10.4 %); with Morris's operator it is 7.2 % above at 16 (docs/model.md). The surface force's 3.7 % excess on a smooth sphere at 16 across (tests/engine/surface_tension.rs) accounts for about 2 % of it",
     }
     missed = [n for n, s_ in summaries.items() if not s_["bound_met_at_finest"]]
     if missed:
