@@ -1,6 +1,7 @@
-"""The report generator scripts/spray_report.py: the pieces that decide what the report says
-(which runs are measured, exponents, the chain's verdicts), on synthetic records. Loaded from
-its file, so the installed package is the one imported."""
+"""The report generators scripts/spray_report.py and scripts/viscous_forms.py: the pieces that
+decide what the reports say (which runs are measured, exponents, the chain's verdicts, the
+viscous operators' table cells), on synthetic records. Loaded from their files, so the
+installed package is the one imported."""
 
 import importlib.util
 from pathlib import Path
@@ -10,12 +11,17 @@ import pytest
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "spray_report.py"
 
 
-@pytest.fixture(scope="module")
-def report():
-    spec = importlib.util.spec_from_file_location("spray_report_under_test", SCRIPT)
+def load_script(path, name):
+    """A script of scripts/ as a module, from its file."""
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+@pytest.fixture(scope="module")
+def report():
+    return load_script(SCRIPT, "spray_report_under_test")
 
 
 def test_a_late_failure_is_measured_and_an_early_one_is_not(report):
@@ -59,10 +65,7 @@ FORMS_SCRIPT = SCRIPT.parent / "viscous_forms.py"
 
 @pytest.fixture(scope="module")
 def forms():
-    spec = importlib.util.spec_from_file_location("viscous_forms_under_test", FORMS_SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(FORMS_SCRIPT, "viscous_forms_under_test")
 
 
 def test_viscous_forms_cells_say_how_each_run_ended(forms):
