@@ -18,6 +18,7 @@ DEFERRED = {
     ("sphjet", "sweep"): "dask, distributed and pandas (0.8 s to import) only when a sweep runs",
     ("sphjet.cli", "_main"): "dask, distributed and pandas only for `sphjet sweep`",
     ("sphjet.validation.cli", "_runs"): "dask and distributed only for `validate --workers/--scheduler`",
+    ("sphjet.validation.exact", "_drop_mode_determinant"): "scipy's Bessel functions only when a drop case's exact mode is computed",
 }
 
 # sphjet.validation, bottom up: a module may import only those before it.
