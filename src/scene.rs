@@ -368,7 +368,7 @@ pub struct EosSpec {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Terms {
-    /// Morris et al. (1997) laminar viscosity; active when the fluid has a viscosity.
+    /// Laminar viscosity, active when the fluid has a viscosity (its operator: `viscous_form`).
     #[serde(default = "d_true")]
     pub laminar_viscosity: bool,
     /// Which discrete operator the laminar viscosity is.
@@ -415,6 +415,17 @@ pub enum ViscousForm {
     #[default]
     Morris,
     MonaghanCleary,
+}
+
+impl ViscousForm {
+    /// The operator's fastest viscous rate over Morris's, for the viscous Δt limit: on a
+    /// compressional wave η(∇²v + 2∇(∇·v)) relaxes at 3ηk² where η∇²v does at ηk².
+    pub fn stiffness(self) -> f64 {
+        match self {
+            ViscousForm::Morris => 1.0,
+            ViscousForm::MonaghanCleary => 3.0,
+        }
+    }
 }
 
 /// Particle shifting (Sun et al. 2017, the δ+-SPH form of Lind et al. 2012): fluid particles

@@ -264,12 +264,12 @@ impl<const D: usize> Simulation<D> {
         dt.min(self.fixed_dt_limit())
     }
 
-    /// The limits that do not depend on the state: viscous, C_ν ρ0 h²/η_max, and capillary,
-    /// 0.25 sqrt(ρ0 h³/(2πσ)); infinite when neither term is on.
+    /// The limits that do not depend on the state: viscous, C_ν ρ0 h²/(η_max × the operator's
+    /// stiffness), and capillary, 0.25 sqrt(ρ0 h³/(2πσ)); infinite when neither term is on.
     fn fixed_dt_limit(&self) -> f64 {
         let m = &self.model;
         let mut dt = f64::INFINITY;
-        let eta = m.eta_max();
+        let eta = m.eta_max() * m.viscous_form.stiffness();
         if eta > 0.0 {
             dt = dt.min(m.viscous_factor * m.eos.rho0 * m.h * m.h / eta);
         }

@@ -110,3 +110,17 @@ fn monaghan_cleary_dissipates_a_pure_strain_at_the_physical_rate_morris_at_half(
 fn the_same_in_3d() {
     check::<3>("laplace-3d", 2.0 * 0.000806, &[10.0, 20.0]);
 }
+
+#[test]
+fn the_viscous_time_step_limit_is_a_third_for_monaghan_cleary() {
+    // 10 Pa s: the viscous limit is the smallest of the drop's state-independent limits.
+    let floor = |form: &str| {
+        let o: Vec<(String, String)> = [("viscosity", "10"), ("terms.viscous_form", form)]
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        Simulation::<2>::from_scene("laplace-2d", &o).unwrap().dt_floor()
+    };
+    let ratio = floor("morris") / floor("monaghan-cleary");
+    assert!((ratio - 3.0).abs() < 1e-12, "{ratio}");
+}
