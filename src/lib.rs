@@ -16,6 +16,7 @@ pub mod gauges;
 pub mod grid;
 pub mod io;
 pub mod kernel;
+pub mod lattice;
 pub mod math;
 pub mod model;
 pub mod pairs;

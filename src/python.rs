@@ -675,6 +675,28 @@ fn show_scene(scene: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<St
     Ok(Scene::load(scene, &overrides_from(overrides)?).map_err(to_py)?.to_toml())
 }
 
+/// The particle lattice's shear moduli under a uniform pressure P, over P: `(c44, c_prime)` for
+/// `kernel` ("cubic" or "wendland2") at `h_over_dx` on the square (`dim` = 2) or cubic (3)
+/// lattice (`sphjet::lattice`). A liquid has none; the lattice's are not zero.
+#[pyfunction]
+fn lattice_shear_moduli(kernel: &str, h_over_dx: f64, dim: usize) -> PyResult<(f64, f64)> {
+    let kind = match kernel {
+        "cubic" => crate::kernel::KernelKind::Cubic,
+        "wendland2" => crate::kernel::KernelKind::Wendland2,
+        other => {
+            return Err(PyValueError::new_err(format!("kernel: expected \"cubic\" or \"wendland2\", got {other:?}")))
+        }
+    };
+    if dim != 2 && dim != 3 {
+        return Err(PyValueError::new_err(format!("dim: expected 2 or 3, got {dim}")));
+    }
+    if !(h_over_dx.is_finite() && h_over_dx > 0.0 && h_over_dx <= 10.0) {
+        return Err(PyValueError::new_err(format!("h_over_dx: expected a number in (0, 10], got {h_over_dx}")));
+    }
+    let g = crate::lattice::shear_moduli_of(kind, h_over_dx, dim);
+    Ok((g.c44, g.c_prime))
+}
+
 /// Run the command-line interface on `argv` (argv[0] is the program name); returns the exit status.
 #[pyfunction]
 fn cli_main(py: Python<'_>, argv: Vec<String>) -> i32 {
@@ -728,6 +750,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(show_scene, m)?)?;
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
     m.add_function(wrap_pyfunction!(last_output_dir, m)?)?;
+    m.add_function(wrap_pyfunction!(lattice_shear_moduli, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     // Defined once in Rust; python/sphjet/analysis/jets.py reads them from here.
     m.add("CROSSING_COLUMNS", PyTuple::new(m.py(), crate::io::CROSSING_COLUMNS)?)?;

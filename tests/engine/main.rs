@@ -13,6 +13,7 @@ mod guards;
 mod hydrostatic;
 mod initial_state;
 mod kernels;
+mod lattice;
 mod layout;
 mod neighbors;
 mod pairs;
