@@ -6,7 +6,8 @@ the capillary cases").
 
 Each (case, operator) record is looked up in --records (``CASE-FORM.json``, the case runner's
 record), else taken from the full validation run in docs/validation/results.json when the case's
-own scene uses that operator, else run (about 25 minutes for all fourteen on 2 cores) and saved
+own scene uses that operator; a record run with another kernel or h/Δx than the scene's is
+stale and not used. Else the case is run (about 25 minutes for all fourteen on 2 cores) and saved
 to --records. Writes docs/validation/viscous-forms.json and rewrites the table between the
 markers in docs/model.md. The drops' measures are refitted from each record's mode-2 series
 (``capillary.drop_fit``), so records from before the exact-mode reference read the same way.
@@ -45,14 +46,29 @@ def scene_form(scene):
     return "monaghan-cleary" if "monaghan_cleary_form" in Simulation.from_scene(scene).parameters["terms"] else "morris"
 
 
+def scene_kernel(scene):
+    """(kernel, h/Δx) of a built-in scene."""
+    prm = Simulation.from_scene(scene).parameters
+    return prm["kernel"], prm["h_over_dx"]
+
+
+def same_kernel(r, scene):
+    """Whether a record was run with the scene's kernel and h/Δx (a record from before a scene
+    changed them is stale)."""
+    s = r.get("settings", {})
+    return (s.get("kernel"), s.get("h_over_dx")) == scene_kernel(scene)
+
+
 def get_record(case, form, records, full_run, reuse_only):
     runner, args, res, scene = CASES[case]
     path = records / f"{case}-{form}.json"
     if path.exists():
-        return json.loads(path.read_text())
+        r = json.loads(path.read_text())
+        if same_kernel(r, scene):
+            return r
     if scene_form(scene) == form:
         for r in full_run:
-            if r["case"] == case and r["resolution"] == res:
+            if r["case"] == case and r["resolution"] == res and same_kernel(r, scene):
                 return r
     if reuse_only:
         raise SystemExit(f"viscous_forms: no record for {case} with {form} (--reuse-only)")
@@ -111,8 +127,8 @@ def cell(case, m):
 
 def render(res):
     lines = [
-        "| case (finest rung) | reference | Morris | Monaghan–Cleary | the case's scene uses |",
-        "|---|---|---|---|---|",
+        "| case (finest rung) | kernel, h/Δx | reference | Morris | Monaghan–Cleary | the case's scene uses |",
+        "|---|---|---|---|---|---|",
     ]
     refs = {
         "laplace": "Δp = σ/R (2σ/R in 3-D); capillary number Ca = μ max\\|u\\|/σ",
@@ -123,7 +139,8 @@ def render(res):
     for case, (_, _, rung, _) in CASES.items():
         row = res[case]
         ref = next(v for k, v in refs.items() if case.startswith(k))
-        lines.append(f"| {case} ({rung}) | {ref} | {cell(case, row['morris'])} | {cell(case, row['monaghan-cleary'])} | {row['scene_form']} |")
+        kernel, h = row["kernel"]
+        lines.append(f"| {case} ({rung}) | {kernel}, {h:g} | {ref} | {cell(case, row['morris'])} | {cell(case, row['monaghan-cleary'])} | {row['scene_form']} |")
     return lines
 
 
@@ -137,6 +154,7 @@ def main():
     for case, (_, _, _, scene) in CASES.items():
         res[case] = {form: measures(case, get_record(case, form, Path(a.records), full_run, a.reuse_only)) for form in FORMS}
         res[case]["scene_form"] = scene_form(scene)
+        res[case]["kernel"] = scene_kernel(scene)
     OUT_JSON.write_text(json.dumps(res, indent=1, default=float) + "\n")
     text = MODEL_MD.read_text()
     if BEGIN not in text or END not in text:

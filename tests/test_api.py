@@ -285,3 +285,15 @@ def test_an_exception_in_the_callback_stops_the_run_with_the_state_intact(tmp_pa
         sim.run(max_steps=1, callback=print, every=0)
     with pytest.raises(ValueError, match="callback: expected a callable"):
         sim.run(max_steps=1, callback=3)
+
+
+def test_lattice_shear_moduli_and_the_3d_drops_kernel():
+    # The lattice under a pressure P has shear moduli g P (src/lattice.rs, docs/model.md): the
+    # cubic spline's at h = 1.3 Δx are 0.059 and 0.091 in 3-D; the 3-D drop scenes use a kernel
+    # and h/Δx where both are small, so that the drop is not stiffened by its own lattice.
+    c44, cp = sphjet._core.lattice_shear_moduli("cubic", 1.3, 3)
+    assert abs(c44 - 0.059) < 5e-4 and abs(cp - 0.091) < 5e-4
+    for scene in ("laplace-3d", "drop-oscillation-3d"):
+        prm = sphjet.Simulation.from_scene(scene, {"dx": 2.5e-4}).parameters
+        g = sphjet._core.lattice_shear_moduli(prm["kernel"], prm["h_over_dx"], 3)
+        assert max(abs(v) for v in g) <= 0.005, (scene, prm["kernel"], prm["h_over_dx"], g)

@@ -169,3 +169,12 @@ def test_cli_unwritable_output_folder(run_cli, tmp_path):
     r = run_cli("run", "taylor-green-2d", "--set", "dx=0.1", "--out", str(blocker / "sub"))
     assert r.returncode != 0
     assert len(r.stderr.strip().splitlines()) == 1 and str(blocker) in r.stderr
+
+
+@pytest.mark.parametrize(
+    "args, field",
+    [(("quintic", 1.3, 3), "kernel"), (("cubic", 1.3, 4), "dim"), (("cubic", float("nan"), 3), "h_over_dx"), (("cubic", -1.0, 2), "h_over_dx")],
+)
+def test_lattice_shear_moduli_names_the_bad_argument(args, field):
+    with pytest.raises(ValueError, match=field):
+        sphjet._core.lattice_shear_moduli(*args)

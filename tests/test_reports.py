@@ -89,3 +89,13 @@ def test_viscous_forms_refits_a_drop_from_its_series(forms):
     rec = {"status": "ok", "t_end": 0.03, "moment": {"t": t.tolist(), "q": q.tolist()}, "r_eq_m": 1e-3}
     m = forms.measures("drop-oscillation-2d", rec)
     assert m["frequency"] < 2e-3 and m["damping rate"] < 0.02, m
+
+
+def test_viscous_forms_skips_a_record_of_another_kernel(forms):
+    # A record run before a scene changed its kernel or h/Δx is stale, and the table reruns it.
+    kernel, h = forms.scene_kernel("laplace-3d")
+    assert forms.same_kernel({"settings": {"kernel": kernel, "h_over_dx": h}}, "laplace-3d")
+    other = "cubic" if kernel != "cubic" else "wendland2"
+    assert not forms.same_kernel({"settings": {"kernel": other, "h_over_dx": h}}, "laplace-3d")
+    assert not forms.same_kernel({"settings": {"kernel": kernel, "h_over_dx": h + 0.25}}, "laplace-3d")
+    assert not forms.same_kernel({}, "laplace-3d")

@@ -199,9 +199,9 @@ def test_laplace_pressure_2d(quick):
 
 
 def test_laplace_pressure_3d(quick):
-    # Measured: 18 % at R = 6 Δx, 27 % at 4 (the finest rungs of docs/validation.md: 9 % at
-    # 10, see there for 16). 30 % still catches the factor 2 of a missing delta normalisation
-    # or of a curvature taken as 1/R instead of 2/R.
+    # Measured with the scene's Wendland C2 at h = 1.75 Δx: 11.3 % at R = 6 Δx, 56 % at 4
+    # (docs/validation.md: 5.4 % at 10, 3.1 % at 16). 30 % still catches the factor 2 of a
+    # missing delta normalisation or of a curvature taken as 1/R instead of 2/R.
     coarse, fine = finer(quick[1], "laplace-3d")
     assert fine["status"] == "ok" and fine["error"] <= 0.30, fine["errors"]
     assert fine["error"] < coarse["error"]
@@ -219,11 +219,12 @@ def test_drop_oscillation_2d(quick):
 
 
 def test_drop_oscillation_3d(quick):
-    # Measured: ω 8.2 % above the exact mode's at R = 6 Δx (54 % at 4, a drop of 273
-    # particles). 12 % still catches σ off by a factor 1.3 or the 3-D frequency taken with
-    # 2-D's n(n²−1) (13 % lower).
+    # Measured with the scene's Wendland C2 at h = 1.75 Δx: ω 2.7 % above the exact mode's at
+    # R = 6 Δx (4.2 % at 4, a drop of 273 particles; with the cubic spline at 1.3 Δx, whose
+    # lattice is stiffer under the drop's pressure, 8.2 %, docs/model.md). 6 % still catches σ
+    # off by a factor 1.3 (ω 14 % off) or the 3-D frequency taken with 2-D's n(n²−1) (13 %).
     coarse, fine = finer(quick[1], "drop-oscillation-3d")
-    assert fine["status"] == "ok" and fine["error"] <= 0.12, fine["errors"]
+    assert fine["status"] == "ok" and fine["error"] <= 0.06, fine["errors"]
 
 
 def test_rayleigh_plateau_growth_and_pinch_off(quick):

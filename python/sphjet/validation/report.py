@@ -346,6 +346,19 @@ def _notes(name, recs, s):
             f"({_pct(fin['errors']['damping rate'], '.1f')}). The viscous term is Monaghan–Cleary's (`terms.viscous_form`): "
             "Morris's operator dissipates half of a pure strain's 2η e:e (tests/engine/viscosity.rs), and the mode-2 flow is one."
         )
+        if not met:
+            ok = [r for r in recs if r.get("status") == "ok" and math.isfinite(r.get("damping_rate", math.nan))]
+            dim = 2 if name.endswith("2d") else 3
+            layer = 2 * fin["settings"]["h_over_dx"] / fin["r_over_dx"]
+            lines.append(
+                "The decay rate converges slowly: "
+                + ", ".join(f"{r['damping_rate'] / r['damping_rate_exact']:.2f}" for r in ok)
+                + " of the exact mode's at "
+                + ", ".join(str(r["resolution"]) for r in ok)
+                + " across. The operator's dissipation falls short at first order where the free surface cuts the "
+                "kernel (the pure strain of tests/engine/viscosity.rs), and that layer, 2h deep, holds "
+                f"{100 * (1 - (1 - layer) ** dim):.0f} % of the drop's volume at {fin['resolution']} across."
+            )
     if name.startswith("rayleigh-plateau-"):
         for r in recs:
             if r.get("status") != "ok":
@@ -562,8 +575,6 @@ def write_report(docs, out, records, summaries, stability, claims, info):
         "taylor-green": "with shifting and δ-SPH the vortex is kept, but an extra dissipation remains (pressure noise of the weakly compressible scheme)",
         "hydrostatic": "pressure noise of the compressed lattice that density diffusion does not remove at this resolution",
         "dam-break": "the computed front converges ahead of both experiments (gate removal and floor conditions of the experiments are not modelled); no time shift applied",
-        "laplace-3d": "the finest drop blew up at 25 ms, inside the averaging window (a particle thrown out of the domain): a growing surface instability of the free-surface force (issue 16); 9.3 % at 10 across. With Monaghan–Cleary's viscous operator it runs to 30 ms, Δp 6.2 % high, but with a particle moving at 1.3 m/s by then (capillary number 0.91; docs/model.md)",
-        "drop-oscillation-3d": "ω is above the exact mode's and not converging from 10 to 16 across (10.1 %, 10.4 %); with Morris's operator it is 7.2 % above at 16 (docs/model.md). The surface force's 3.7 % excess on a smooth sphere at 16 across (tests/engine/surface_tension.rs) accounts for about 2 % of it",
     }
     missed = [n for n, s_ in summaries.items() if not s_["bound_met_at_finest"]]
     if missed:
