@@ -25,6 +25,7 @@ import numpy as np
 from sphjet import Simulation, _core
 from sphjet.validation import capillary, exact
 from sphjet.validation.measures import Clock
+from sphjet.validation.report import rewrite_between_markers
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT_JSON = ROOT / "docs" / "validation" / "lattice-rigidity.json"
@@ -117,12 +118,10 @@ def main():
     a = ap.parse_args()
     rows = [get_record(k, h, Path(a.records), a.reuse_only) for k, h in KERNELS]
     OUT_JSON.write_text(json.dumps([{k: v for k, v in r.items() if k != "moment"} for r in rows], indent=1, default=float) + "\n")
-    text = MODEL_MD.read_text()
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"lattice_rigidity: {MODEL_MD} lacks the markers {BEGIN} ... {END}")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    MODEL_MD.write_text(head + BEGIN + "\n" + "\n".join(render(rows)) + "\n" + END + tail)
+    try:
+        rewrite_between_markers(MODEL_MD, BEGIN, END, render(rows))
+    except ValueError as e:
+        raise SystemExit(f"lattice_rigidity: {e}")
     print("\n".join(render(rows)))
     return 0 if all(math.isfinite(r["omega"]) for r in rows) else 1
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from sphjet import Simulation
 from sphjet.validation import capillary
+from sphjet.validation.report import rewrite_between_markers
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT_JSON = ROOT / "docs" / "validation" / "viscous-forms.json"
@@ -156,12 +157,10 @@ def main():
         res[case]["scene_form"] = scene_form(scene)
         res[case]["kernel"] = scene_kernel(scene)
     OUT_JSON.write_text(json.dumps(res, indent=1, default=float) + "\n")
-    text = MODEL_MD.read_text()
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"viscous_forms: {MODEL_MD} lacks the markers {BEGIN} ... {END}")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    MODEL_MD.write_text(head + BEGIN + "\n" + "\n".join(render(res)) + "\n" + END + tail)
+    try:
+        rewrite_between_markers(MODEL_MD, BEGIN, END, render(res))
+    except ValueError as e:
+        raise SystemExit(f"viscous_forms: {e}")
     print("\n".join(render(res)))
 
 

@@ -99,3 +99,17 @@ def test_viscous_forms_skips_a_record_of_another_kernel(forms):
     assert not forms.same_kernel({"settings": {"kernel": other, "h_over_dx": h}}, "laplace-3d")
     assert not forms.same_kernel({"settings": {"kernel": kernel, "h_over_dx": h + 0.25}}, "laplace-3d")
     assert not forms.same_kernel({}, "laplace-3d")
+
+
+def test_rewrite_between_markers_keeps_the_rest_and_refuses_a_page_without_them(tmp_path):
+    from sphjet.validation.report import rewrite_between_markers
+
+    page = tmp_path / "page.md"
+    page.write_text("head\n<!-- t: begin -->\nold\n<!-- t: end -->\ntail\n")
+    rewrite_between_markers(page, "<!-- t: begin -->", "<!-- t: end -->", ["| a |", "| b |"])
+    assert page.read_text() == "head\n<!-- t: begin -->\n| a |\n| b |\n<!-- t: end -->\ntail\n"
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers\n")
+    with pytest.raises(ValueError, match="lacks the markers"):
+        rewrite_between_markers(bare, "<!-- t: begin -->", "<!-- t: end -->", ["x"])
+    assert bare.read_text() == "no markers\n"

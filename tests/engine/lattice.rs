@@ -25,23 +25,29 @@ fn cubic_hpp(h: f64, dim: usize, y: [f64; 3], p: [f64; 3]) -> f64 {
     w2 * pe * pe + w1 / r * (1.0 - pe * pe)
 }
 
-fn cubic_stiffness_analytic(h: f64, dim: usize, k: [f64; 3], p: [f64; 3]) -> f64 {
-    let reach = (2.0 * h).ceil() as i64;
-    let lateral = if dim == 3 { reach } else { 0 };
-    let mut g = 0.0;
-    for a in -reach..=reach {
-        for b in -reach..=reach {
+/// The offsets y ≠ 0 of the square (cubic) lattice of spacing `dx` within `reach` of the origin.
+fn offsets(reach: f64, dx: f64, dim: usize) -> Vec<[f64; 3]> {
+    let n = (reach / dx).ceil() as i64;
+    let lateral = if dim == 3 { n } else { 0 };
+    let mut out = Vec::new();
+    for a in -n..=n {
+        for b in -n..=n {
             for c in -lateral..=lateral {
-                if (a, b, c) == (0, 0, 0) {
-                    continue;
+                if (a, b, c) != (0, 0, 0) {
+                    out.push([a as f64 * dx, b as f64 * dx, c as f64 * dx]);
                 }
-                let y = [a as f64, b as f64, c as f64];
-                let ky = k[0] * y[0] + k[1] * y[1] + k[2] * y[2];
-                g += cubic_hpp(h, dim, y, p) * ky * ky;
             }
         }
     }
-    g
+    out
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cubic_stiffness_analytic(h: f64, dim: usize, k: [f64; 3], p: [f64; 3]) -> f64 {
+    offsets(2.0 * h, 1.0, dim).into_iter().map(|y| cubic_hpp(h, dim, y, p) * dot(k, y).powi(2)).sum()
 }
 
 const D: f64 = std::f64::consts::FRAC_1_SQRT_2;
@@ -82,26 +88,12 @@ fn shear_moduli_vanish_as_the_kernel_widens() {
 /// the linearised pressure term: (2P/ρ) V Σ_j (p̂·H·p̂)(1 − cos k·y_j). Its long-wave limit is
 /// g (P/ρ) k², g = `shear_stiffness`; at the test boxes' k this exact form is used.
 fn lattice_omega2(h: f64, dx: f64, dim: usize, k: [f64; 3], p: [f64; 3], pressure: f64, rho: f64) -> f64 {
-    let reach = (2.0 * h / dx).ceil() as i64;
-    let lateral = if dim == 3 { reach } else { 0 };
     let vol = dx.powi(dim as i32);
-    let mut s = 0.0;
-    for a in -reach..=reach {
-        for b in -reach..=reach {
-            for c in -lateral..=lateral {
-                if (a, b, c) == (0, 0, 0) {
-                    continue;
-                }
-                let y = [a as f64 * dx, b as f64 * dx, c as f64 * dx];
-                let ky = k[0] * y[0] + k[1] * y[1] + k[2] * y[2];
-                s += vol * cubic_hpp(h, dim, y, p) * (1.0 - ky.cos());
-            }
-        }
-    }
+    let s: f64 =
+        offsets(2.0 * h, dx, dim).into_iter().map(|y| vol * cubic_hpp(h, dim, y, p) * (1.0 - dot(k, y).cos())).sum();
     2.0 * pressure / rho * s
 }
 
-/// Measured: within 0.2 % of the sums in 2-D and 3-D, along an axis and a diagonal.
 /// A periodic box of n Δx a side, at a uniform pressure, with the transverse velocity wave
 /// U p̂ sin(k·x): the time of the first zero of its amplitude, or None if it does not cross zero
 /// before `t_max` (a liquid's shear wave only decays).
@@ -145,6 +137,8 @@ fn first_zero<const DIM: usize>(n: usize, pressure: f64, diagonal: bool, t_max: 
     None
 }
 
+/// The wave's quarter period against the sums' (measured: within 0.2 % in 2-D and 3-D, along an
+/// axis and a diagonal), and no turn at P = 0.
 fn check_wave<const DIM: usize>(n: usize, diagonal: bool) {
     let (pressure, rho, dx) = (1456.0, 1000.0, 1e-4);
     let k0 = 2.0 * std::f64::consts::PI / (n as f64 * dx);

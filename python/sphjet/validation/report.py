@@ -55,6 +55,19 @@ TAIT_GAMMA = 7.0  # the engine's Tait exponent (docs/model.md): P0 = K ρ0 v_ref
 PAPER = "Han, Qiang & Liu 2013"
 
 
+def rewrite_between_markers(path, begin, end, lines):
+    """Replace what lies between the lines ``begin`` and ``end`` of the text file ``path`` with
+    ``lines`` (the generated part of a hand-written page, e.g. docs/model.md's tables). A page
+    without both markers is an error naming them, and is left as it was."""
+    path = Path(path)
+    text = path.read_text()
+    if begin not in text or end not in text:
+        raise ValueError(f"{path} lacks the markers {begin} ... {end}")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    path.write_text(head + begin + "\n" + "\n".join(lines) + "\n" + end + tail)
+
+
 def _quoted(text, source):
     """A statement with figures this run does not measure, marked with where they come from."""
     return f"{text} *[Not measured by this run: {source}.]*"
