@@ -90,13 +90,19 @@ fn smooth_drop<const D: usize>(r: f64, dx: f64) -> Vec<Vector<D>> {
 /// Σ m a_σ·(−r̂) over a smooth drop of R = `res` Δx (a_σ the surface-tension part of the
 /// rates) against ∮ σ κ dA: 2πσ per unit depth for a disc (κ = 1/R), 8πσR for a sphere
 /// (κ = 2/R); and |Σ m a_σ| / Σ m |a_σ|.
-fn inward_force<const D: usize>(scene: &str, res: f64) -> (f64, f64) {
+fn inward_force<const D: usize>(scene: &str, kernel: (&str, &str), res: f64) -> (f64, f64) {
     let (r, dx) = (1e-3, 1e-3 / res);
     let drop = smooth_drop::<D>(r, dx);
     let ball = if D == 2 { std::f64::consts::PI * r * r } else { 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) };
     let m = 1000.0 * ball / drop.len() as f64;
     let rates_of = |sigma: &str| {
-        let mut sim = rates::<D>(scene, &ov(&[("sigma", sigma.into()), ("dx", dx.to_string())]));
+        let o = [
+            ("sigma", sigma.into()),
+            ("dx", dx.to_string()),
+            ("kernel", kernel.0.into()),
+            ("h_over_dx", kernel.1.into()),
+        ];
+        let mut sim = rates::<D>(scene, &ov(&o));
         let mut p = sphjet::particles::Particles::<D>::default();
         for x in &drop {
             p.push(*x, Vector::<D>::zeros(), 1000.0, m, sphjet::particles::Kind::Fluid);
@@ -125,11 +131,11 @@ fn inward_force<const D: usize>(scene: &str, res: f64) -> (f64, f64) {
 /// below `finest`, and the observed order (log-log slope) between ½ and 2; the bias is the
 /// O(h/R) excess of a curved surface's colour gradient over a flat one's, which the flat
 /// normalisation S does not see.
-fn check_ladder<const D: usize>(scene: &str, ladder: &[f64], finest: f64) {
+fn check_ladder<const D: usize>(scene: &str, kernel: (&str, &str), ladder: &[f64], finest: f64) {
     let mut errors = Vec::new();
     for &res in ladder {
-        let (ratio, net) = inward_force::<D>(scene, res);
-        eprintln!("{D}-D drop, R = {res} dx: inward force / ∮σκ = {ratio:.4}, |net| / Σ|f| = {net:.2e}");
+        let (ratio, net) = inward_force::<D>(scene, kernel, res);
+        eprintln!("{D}-D drop, {kernel:?}, R = {res} dx: inward force / ∮σκ = {ratio:.4}, |net| / Σ|f| = {net:.2e}");
         // A symmetric drop: its surface forces cancel to the particle placement's asymmetry.
         assert!(net < 0.01, "R = {res} dx: net force / Σ|f| = {net:e}");
         errors.push((ratio - 1.0).abs());
@@ -146,13 +152,20 @@ fn check_ladder<const D: usize>(scene: &str, ladder: &[f64], finest: f64) {
 #[test]
 fn the_force_on_a_disc_integrates_to_sigma_kappa_over_its_perimeter() {
     // Measured: 6.0, 4.3, 2.3 % high at R = 10, 20, 40 dx.
-    check_ladder::<2>("laplace-2d", &[10.0, 20.0, 40.0], 0.03);
+    check_ladder::<2>("laplace-2d", ("cubic", "1.3"), &[10.0, 20.0, 40.0], 0.03);
 }
 
 #[test]
 fn the_force_on_a_sphere_integrates_to_sigma_kappa_over_its_area() {
-    // Measured: 5.8, 4.4, 3.7 % high at R = 8, 12, 16 dx.
-    check_ladder::<3>("laplace-3d", &[8.0, 12.0, 16.0], 0.04);
+    // Measured: 5.8, 4.4, 3.7 % high at R = 8, 12, 16 dx with the cubic spline at h = 1.3 dx.
+    check_ladder::<3>("laplace-3d", ("cubic", "1.3"), &[8.0, 12.0, 16.0], 0.04);
+}
+
+#[test]
+fn the_same_with_the_3d_drops_kernel() {
+    // The 3-D drop scenes' Wendland C2 at h = 1.75 dx (docs/model.md). Measured: 2.7, 2.0,
+    // 1.6 % high at R = 8, 12, 16 dx, and a net force 100 times smaller than the cubic spline's.
+    check_ladder::<3>("laplace-3d", ("wendland2", "1.75"), &[8.0, 12.0, 16.0], 0.02);
 }
 
 #[test]

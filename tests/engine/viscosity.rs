@@ -18,10 +18,16 @@ const STRAIN: f64 = 100.0;
 
 /// P / (−2η e:e V) for a block of `scene` (a square or cube) at spacing `dx`.
 fn dissipation_ratio<const D: usize>(scene: &str, dx: f64, form: &str) -> f64 {
-    let o: Vec<(String, String)> = [("dx", dx.to_string()), ("terms.viscous_form", form.to_string())]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
+    // The lattice sums below are the cubic spline's at h = 1.3 Δx, whatever the scene uses.
+    let o: Vec<(String, String)> = [
+        ("dx", dx.to_string()),
+        ("terms.viscous_form", form.to_string()),
+        ("kernel", "cubic".to_string()),
+        ("h_over_dx", "1.3".to_string()),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect();
     let mut s = Simulation::<D>::from_scene(scene, &o).unwrap();
     let p = &mut s.particles;
     for i in 0..p.len() {
