@@ -16,6 +16,7 @@ markers in docs/model.md. The drops' measures are refitted from each record's mo
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import sys
@@ -42,14 +43,20 @@ CASES = {
 }
 
 
+@functools.cache
+def scene_parameters(scene):
+    """A built-in scene's resolved parameters, built once per scene."""
+    return Simulation.from_scene(scene).parameters
+
+
 def scene_form(scene):
     """The operator a built-in scene uses."""
-    return "monaghan-cleary" if "monaghan_cleary_form" in Simulation.from_scene(scene).parameters["terms"] else "morris"
+    return "monaghan-cleary" if "monaghan_cleary_form" in scene_parameters(scene)["terms"] else "morris"
 
 
 def scene_kernel(scene):
     """(kernel, h/Δx) of a built-in scene."""
-    prm = Simulation.from_scene(scene).parameters
+    prm = scene_parameters(scene)
     return prm["kernel"], prm["h_over_dx"]
 
 
@@ -90,7 +97,7 @@ def measures(case, r):
         out["capillary_number"] = r["errors"]["capillary number"]
     elif case.startswith("drop"):
         dim = 2 if case.endswith("2d") else 3
-        prm = Simulation.from_scene(CASES[case][3]).parameters
+        prm = scene_parameters(CASES[case][3])
         fit = capillary.drop_fit(
             r["moment"]["t"], r["moment"]["q"], prm["surface_tension"], prm["rho0"], prm["viscosity"] / prm["rho0"], r["r_eq_m"], dim
         )

@@ -136,6 +136,14 @@ pub enum KernelKind {
 }
 
 impl KernelKind {
+    /// Every kind, in the order error messages list them.
+    pub const ALL: [KernelKind; 2] = [KernelKind::Cubic, KernelKind::Wendland2];
+
+    /// The kind a scene file names `name`, if any.
+    pub fn from_name(name: &str) -> Option<KernelKind> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             KernelKind::Cubic => CubicSpline::NAME,

@@ -680,12 +680,10 @@ fn show_scene(scene: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<St
 /// lattice (`sphjet::lattice`). A liquid has none; the lattice's are not zero.
 #[pyfunction]
 fn lattice_shear_moduli(kernel: &str, h_over_dx: f64, dim: usize) -> PyResult<(f64, f64)> {
-    let kind = match kernel {
-        "cubic" => crate::kernel::KernelKind::Cubic,
-        "wendland2" => crate::kernel::KernelKind::Wendland2,
-        other => {
-            return Err(PyValueError::new_err(format!("kernel: expected \"cubic\" or \"wendland2\", got {other:?}")))
-        }
+    use crate::kernel::KernelKind;
+    let Some(kind) = KernelKind::from_name(kernel) else {
+        let names: Vec<String> = KernelKind::ALL.iter().map(|k| format!("{:?}", k.name())).collect();
+        return Err(PyValueError::new_err(format!("kernel: expected {}, got {kernel:?}", names.join(" or "))));
     };
     if dim != 2 && dim != 3 {
         return Err(PyValueError::new_err(format!("dim: expected 2 or 3, got {dim}")));
