@@ -78,6 +78,22 @@ def jet_animation(out_dir, path, max_frames=40, fps=8):
     vmax = float(np.percentile(vl, 99.5)) if len(vl) else 1.0
     lims = [(xl[:, a].min() - 1.0, xl[:, a].max() + 1.0) if len(xl) else (-1.0, 1.0) for a in range(3)]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
+    views = [(0, 1), (0, 2)]
+    # The axes are fixed, so each view's artists are made once and each frame only moves the
+    # points: clearing and redrawing the axes and the layout per frame took most of the time.
+    dots = []
+    for ax, (i, j), name in zip(axes, views, ["jets' plane (along z)", "sheet (along y)"]):
+        dots.append(ax.scatter([], [], c=[], s=0.5, cmap="viridis", vmin=0, vmax=vmax, linewidths=0))
+        ax.set_xlim(*lims[i])
+        ax.set_ylim(*lims[j])
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{'xyz'[i]} (mm)")
+        ax.set_ylabel(f"{'xyz'[j]} (mm)")
+        ax.set_title(name)
+        _scale_bar(ax, 5.0, "5 mm")
+    title = fig.suptitle(f"t = {frames[pick[-1]][0] * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.gif")
     writer = PillowWriter(fps=fps)
@@ -87,18 +103,11 @@ def jet_animation(out_dir, path, max_frames=40, fps=8):
             fluid = np.asarray(mesh.point_data["kind"]).ravel() == 0
             x = np.asarray(mesh.points)[fluid] * 1e3
             speed = np.linalg.norm(np.asarray(mesh.point_data["velocity"])[fluid], axis=1)
-            for ax, (i, j), name in zip(axes, [(0, 1), (0, 2)], ["jets' plane (along z)", "sheet (along y)"]):
-                ax.clear()
+            for dot, (i, j) in zip(dots, views):
                 order = np.argsort(x[:, 3 - i - j])
-                ax.scatter(x[order, i], x[order, j], c=speed[order], s=0.5, cmap="viridis", vmin=0, vmax=vmax, linewidths=0)
-                ax.set_xlim(*lims[i])
-                ax.set_ylim(*lims[j])
-                ax.set_aspect("equal")
-                ax.set_xlabel(f"{'xyz'[i]} (mm)")
-                ax.set_ylabel(f"{'xyz'[j]} (mm)")
-                ax.set_title(name)
-                _scale_bar(ax, 5.0, "5 mm")
-            fig.suptitle(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+                dot.set_offsets(x[order][:, [i, j]])
+                dot.set_array(speed[order])
+            title.set_text(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
             writer.grab_frame()
     plt.close(fig)
     os.replace(tmp, path)
