@@ -285,6 +285,12 @@ def write_report(res):
         import default_candidates
 
         L += default_candidates.render(json.loads(cand.read_text()))
+    # The finer default's run-to-run scatter (scripts/default_ensemble.py), likewise.
+    ens = ROOT / "docs" / "jets" / "default_ensemble.json"
+    if ens.exists():
+        import default_ensemble
+
+        L += default_ensemble.render(json.loads(ens.read_text()))
     # The surface-tension comparison (scripts/sigma_study.py), likewise.
     sig = ROOT / "docs" / "jets" / "sigma.json"
     if sig.exists():

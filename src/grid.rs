@@ -10,6 +10,12 @@
 //! where a row wraps a periodic edge), each with the periodic shift to add to x_i − x_j. They
 //! are computed when a pass reaches a new cell and kept in a [`NeighbourCells`] cache for the
 //! particles of that cell, not stored for every cell.
+//!
+//! Mirror images ([`crate::symmetry`]) are sorted into a second layer of cells, after every real
+//! particle ([`Grid::rebuild_with_images`]). A cell's neighbourhood spans both layers (the
+//! images' segments after the real ones), so gather passes see images like any neighbour,
+//! while the pair pass runs over real particles alone: from a real particle, "the neighbours
+//! above" are then the real ones above it and all its images, and no image ever scans.
 
 use crate::error::{Error, Result};
 use crate::math::Vector;
@@ -40,9 +46,12 @@ pub struct GridSpec<const D: usize> {
 pub const CELLS_PER_SUPPORT: usize = 2;
 /// Cells in a neighbourhood row: the cell and [`CELLS_PER_SUPPORT`] on each side.
 const ROW_CELLS: usize = 2 * CELLS_PER_SUPPORT + 1;
-/// Most segments of one cell's neighbourhood: ROW_CELLS^(D−1) rows (D ≤ 3), each in at most
-/// two pieces (a row wraps at one periodic edge at most, as a periodic axis has ≥ ROW_CELLS cells).
+/// Most segments of one cell's neighbourhood in one layer: ROW_CELLS^(D−1) rows (D ≤ 3), each in
+/// at most two pieces (a row wraps at one periodic edge at most, as a periodic axis has ≥
+/// ROW_CELLS cells).
 pub const MAX_SEGMENTS: usize = 2 * ROW_CELLS * ROW_CELLS;
+/// Layers of cells: real particles, and mirror images.
+const MAX_LAYERS: usize = 2;
 
 /// A grid with up to this many cells per particle (or 4096 cells) is dense: a table of 4 B per
 /// cell gives each row of neighbour cells in two reads. Sparser grids (the jets' spray in its
@@ -64,10 +73,10 @@ pub struct NeighbourCells {
     rebuild: u64,
     key: u64,
     len: usize,
-    seg: [Segment; MAX_SEGMENTS],
-    /// Sparse grids: where each row piece's search ended for the last cell (row r, piece p
-    /// at 2r + p), the start of the next cell's search.
-    hint: [u32; MAX_SEGMENTS],
+    seg: [Segment; MAX_LAYERS * MAX_SEGMENTS],
+    /// Sparse grids: where each row piece's search ended for the last cell (layer l, row r,
+    /// piece p at l·MAX_SEGMENTS + 2r + p), the start of the next cell's search.
+    hint: [u32; MAX_LAYERS * MAX_SEGMENTS],
 }
 
 impl NeighbourCells {
@@ -87,8 +96,8 @@ impl Default for NeighbourCells {
             rebuild: 0,
             key: 0,
             len: 0,
-            seg: [Segment { start: 0, end: 0, shift: 0 }; MAX_SEGMENTS],
-            hint: [0; MAX_SEGMENTS],
+            seg: [Segment { start: 0, end: 0, shift: 0 }; MAX_LAYERS * MAX_SEGMENTS],
+            hint: [0; MAX_LAYERS * MAX_SEGMENTS],
         }
     }
 }
@@ -101,6 +110,12 @@ pub struct Grid<const D: usize> {
     period: [f64; D],
     periodic: [bool; D],
     support2: f64,
+    /// Cells in one layer (the product of `dims`), and the layers in use: 2 when mirror
+    /// images were given, whose keys are their cell's plus `layer_cells`.
+    layer_cells: u64,
+    layers: u64,
+    /// Real particles (the first `n_real` in sorted order; images follow).
+    n_real: usize,
     /// Identity of the last rebuild (0: never built).
     rebuild_id: u64,
     /// Sorted position → previous position (apply to every array after `rebuild`).
@@ -108,8 +123,9 @@ pub struct Grid<const D: usize> {
     /// Cell key of each particle in the order given to `rebuild` (not sorted: the sorted key
     /// of position i is keys[perm[i]], which saves a second array).
     keys: Vec<u64>,
-    /// Dense grids: first sorted index of each cell key, and n at the end (`total + 1`
-    /// entries). Empty for sparse grids, which use `cell_keys` and `cell_start` instead.
+    /// Dense grids: first sorted index of each cell key, and n at the end (`layers ·
+    /// layer_cells + 1` entries). Empty for sparse grids, which use `cell_keys` and
+    /// `cell_start` instead.
     dense_begin: Vec<u32>,
     /// Sparse grids: occupied cells in key order, their first sorted index, and n at the end.
     cell_keys: Vec<u64>,
@@ -143,6 +159,9 @@ impl<const D: usize> Grid<D> {
             period: [0.0; D],
             periodic: [false; D],
             support2: 0.0,
+            layer_cells: 1,
+            layers: 1,
+            n_real: 0,
             rebuild_id: 0,
             perm: Vec::new(),
             keys: Vec::new(),
@@ -160,6 +179,11 @@ impl<const D: usize> Grid<D> {
 
     pub fn support2(&self) -> f64 {
         self.support2
+    }
+
+    /// Whether the last rebuild was given mirror images ([`Grid::rebuild_with_images`]).
+    pub fn has_images(&self) -> bool {
+        self.layers > 1
     }
 
     #[inline(always)]
@@ -186,7 +210,14 @@ impl<const D: usize> Grid<D> {
     /// Sort `x` into cell order: fills `perm` and the neighbour segments for the sorted order.
     /// `x` is not reordered here; the caller permutes it (and all other arrays) with `perm`.
     pub fn rebuild(&mut self, spec: &GridSpec<D>, x: &[Vector<D>]) -> Result<()> {
+        self.rebuild_with_images(spec, x, x.len())
+    }
+
+    /// [`Grid::rebuild`] where the particles from `n_real` on are mirror images: they sort
+    /// after every real particle, into the second layer of cells.
+    pub fn rebuild_with_images(&mut self, spec: &GridSpec<D>, x: &[Vector<D>], n_real: usize) -> Result<()> {
         let n = x.len();
+        assert!(n_real <= n, "rebuild_with_images: n_real {n_real} > {n} particles");
         self.support2 = spec.support * spec.support;
         self.periodic = spec.periodic;
         // Bounding box of the particles on open axes; the domain box on periodic axes.
@@ -271,11 +302,18 @@ impl<const D: usize> Grid<D> {
         // Into the previous step's buffer: a fresh one would double this array at the peak.
         let mut keys = std::mem::take(&mut self.keys);
         keys.clear();
+        self.layer_cells = total as u64;
+        self.layers = if n_real < n { 2 } else { 1 };
+        self.n_real = n_real;
         let me = &*self;
-        keys.par_extend(x.par_iter().map(|p| me.key_of(&me.cell_coords(p))));
+        let layer = me.layer_cells;
+        keys.par_extend(
+            x.par_iter().enumerate().map(|(i, p)| me.key_of(&me.cell_coords(p)) + if i < n_real { 0 } else { layer }),
+        );
         self.keys = keys;
         self.perm.clear();
         self.perm.extend(0..n as u32);
+        let total = total * self.layers as u128;
         let dense = total <= (DENSE_CELLS_PER_PARTICLE * n as u128).max(4096);
         self.dense_begin.clear();
         self.cell_keys.clear();
@@ -411,11 +449,21 @@ impl<const D: usize> Grid<D> {
         code
     };
 
-    /// The neighbour segments of the cell with this key, into `out`.
+    /// The neighbour segments of the cell with this key (of either layer), into `out`: the
+    /// real layer's, then the images'.
     fn segments_of_cell(&self, key: u64, out: &mut NeighbourCells) {
+        let key = key % self.layer_cells;
+        out.len = 0;
+        for layer in 0..self.layers {
+            self.layer_segments(key, layer * self.layer_cells, layer as usize * MAX_SEGMENTS, out);
+        }
+    }
+
+    /// The neighbour segments of the real-layer cell `key` in the layer whose keys start at
+    /// `base`, appended to `out` (sparse grids' search hints from `hints` on).
+    fn layer_segments(&self, key: u64, base: u64, hints: usize, out: &mut NeighbourCells) {
         let c = self.decode(key);
         let reach = CELLS_PER_SUPPORT as isize;
-        out.len = 0;
         // Along axis 0 a row's cells have consecutive keys: one range, or two where it wraps a
         // periodic edge (the wrapped part first, in cell order). The same for every row:
         // cells a..=b counted from the row's cell 0, with axis-0 shift digit s0.
@@ -431,8 +479,8 @@ impl<const D: usize> Grid<D> {
         // Sparse grids: each row piece's search starts where the previous cell's ended.
         let mut push_row = |r: usize, k_row: u64, digit: u32| {
             for (piece, &(a, b, s0)) in pieces[..np].iter().enumerate() {
-                let hint = &mut out.hint[2 * r + piece];
-                let (start, end) = self.row_range_from(k_row + a as u64, (b - a + 1) as u64, hint);
+                let hint = &mut out.hint[hints + 2 * r + piece];
+                let (start, end) = self.row_range_from(base + k_row + a as u64, (b - a + 1) as u64, hint);
                 out.push(start, end, digit + s0);
             }
         };
@@ -442,7 +490,7 @@ impl<const D: usize> Grid<D> {
             if np == 1 && !self.dense_begin.is_empty() {
                 // The common case, a dense grid away from every edge: two table reads a row.
                 let (a, b, s0) = pieces[0];
-                let first = row0 as i64 + a as i64;
+                let first = (base + row0) as i64 + a as i64;
                 let cells = (b - a + 1) as usize;
                 let begin = &self.dense_begin[..];
                 for &off in &self.row_offsets {
@@ -553,7 +601,8 @@ impl<const D: usize> Grid<D> {
         let layers = self.dims[D - 1];
         let count = self.slab_plan().0;
         let stride: u64 = self.dims[..D - 1].iter().map(|&d| d as u64).product();
-        let n = self.perm.len();
+        // Slabs hold the real particles only: images never start a pair.
+        let n = self.n_real;
         let layer_start = |z: usize| {
             if z >= layers {
                 n

@@ -9,13 +9,18 @@
 //! or, on a periodic last axis, slab index mod 3. Each slab runs in index order. Every particle
 //! therefore receives its terms in an order fixed by the grid alone: the result is the same for
 //! any thread count, and equals the gather pass's to round-off (the sums run in another order).
+//!
+//! With symmetry planes the mirror images sort after all real particles (the grid's second
+//! layer, [`Grid::rebuild_with_images`]) and the slabs hold real particles only. A real i's
+//! neighbours above it are then the real ones above and all of its images; for an image j only
+//! i's side of the pair is computed (an image's rates would be discarded). So each pair of
+//! real particles is set up once, each real-image pair once, and no image scans.
 
 use crate::grid::{Grid, NeighbourCells};
 use crate::kernel::Kernel;
 use crate::math::Vector;
 use crate::particles::{Kind, Particles, GHOST};
 use crate::shared::SharedMut;
-use crate::symmetry::{GhostPair, Ghosts};
 use crate::terms::{self, add_pair_terms, Pair, PairConstants, PairInputs, Rates, TermSet};
 use rayon::prelude::*;
 
@@ -29,9 +34,8 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     a: &mut [Vector<D>],
     drho: &mut [f64],
     drift: &mut [Vector<D>],
-    ghosts: &Ghosts<D>,
 ) {
-    let planes = ghosts.any();
+    let planes = grid.has_images();
     a.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
     drho.par_iter_mut().for_each(|v| *v = 0.0);
     drift.par_iter_mut().for_each(|v| *v = Vector::<D>::zeros());
@@ -52,25 +56,19 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
                 // and nothing reads the outputs meanwhile.
                 // The loop is compiled apart for fluid and for other i, so that the common fluid
                 // case carries no test of i's kind per pair.
-                // A mirror image pairs only with real particles: the terms between two images
-                // would go to images alone, whose rates are discarded.
                 let fluid = p.kind[i] == Kind::Fluid;
-                let ghost = p.flags[i] & GHOST != 0;
-                let args = (c, kernel, grid, p, i, fluid_before, &mut cells, &out, ghosts);
+                let args = (c, kernel, grid, p, i, fluid_before, &mut cells, &out);
                 unsafe {
-                    match (fluid, ghost, planes) {
-                        (true, false, false) => particle_pairs::<K, T, D, true, false, false>(args),
-                        (false, false, false) => particle_pairs::<K, T, D, false, false, false>(args),
-                        (true, false, true) => particle_pairs::<K, T, D, true, false, true>(args),
-                        (false, false, true) => particle_pairs::<K, T, D, false, false, true>(args),
-                        (true, true, _) => particle_pairs::<K, T, D, true, true, true>(args),
-                        (false, true, _) => particle_pairs::<K, T, D, false, true, true>(args),
+                    match (fluid, planes) {
+                        (true, false) => particle_pairs::<K, T, D, true, false>(args),
+                        (false, false) => particle_pairs::<K, T, D, false, false>(args),
+                        (true, true) => particle_pairs::<K, T, D, true, true>(args),
+                        (false, true) => particle_pairs::<K, T, D, false, true>(args),
                     }
                 }
             }
         });
     }
-    ghosts.fold_into_sources(|k| p.kind[k] == Kind::Fluid, a, drho, drift);
     // Gravity and the XSPH factor, as the gather pass applies them to its sums.
     a.par_iter_mut().zip(drift.par_iter_mut()).zip(p.kind.par_iter()).for_each(|((a, d), &k)| {
         if k == Kind::Fluid {
@@ -104,59 +102,30 @@ impl<const D: usize> Outputs<D> {
 
 /// The arguments of [`particle_pairs`]: the pass's inputs and outputs, particle i and a
 /// scratch cell list.
-type PairArgs<'a, K, const D: usize> = (
-    &'a PairConstants<D>,
-    K,
-    &'a Grid<D>,
-    &'a Particles<D>,
-    usize,
-    &'a [u32],
-    &'a mut NeighbourCells,
-    &'a Outputs<D>,
-    &'a Ghosts<D>,
-);
+type PairArgs<'a, K, const D: usize> =
+    (&'a PairConstants<D>, K, &'a Grid<D>, &'a Particles<D>, usize, &'a [u32], &'a mut NeighbourCells, &'a Outputs<D>);
 
-/// The pairs (i, j > i): i's terms summed here and added once, j's added pair by pair.
-/// `FLUID_I` is whether i is fluid, `GHOST_I` whether it is a mirror image (which pairs with
-/// real particles only), `PLANES` whether this evaluation has mirror images at all (a real i
-/// then tests each j for one, see [`GhostPair`]).
+/// The pairs (i, j > i) of a real particle i: i's terms summed here and added once, j's added
+/// pair by pair (none to a mirror image j). `FLUID_I` is whether i is fluid, `PLANES` whether
+/// this evaluation has mirror images at all (i then tests each j for one).
 ///
 /// # Safety
 /// No other thread writes or reads the outputs of i or of any neighbour j > i meanwhile.
 #[inline(always)]
-unsafe fn particle_pairs<
-    K: Kernel,
-    T: TermSet,
-    const D: usize,
-    const FLUID_I: bool,
-    const GHOST_I: bool,
-    const PLANES: bool,
->(
-    (c, kernel, grid, p, i, fluid_before, cells, out, ghosts): PairArgs<'_, K, D>,
+unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: bool, const PLANES: bool>(
+    (c, kernel, grid, p, i, fluid_before, cells, out): PairArgs<'_, K, D>,
 ) {
     let inputs = PairInputs::new(p);
     let own_i = terms::Side { fluid: FLUID_I, ..inputs.side::<T>(c, i) };
     let mut acc_i = Rates::default();
-    // A ghost i's terms from pairs whose twin gives them to its source are dropped here.
-    let mut dropped = Rates::default();
     let keep = |a: u32, b: u32| FLUID_I || fluid_before[b as usize] > fluid_before[a as usize];
     grid.for_each_neighbor_above(&p.x, i, cells, keep, |j, xij, r2| {
-        let (mut acc, mut add_j) = (&mut acc_i, true);
-        if GHOST_I {
-            if p.flags[j] & GHOST != 0 {
-                return;
-            }
-            match ghosts.pair_rule(&p.id, j, i) {
-                GhostPair::Both => {}
-                GhostPair::RealOnly => acc = &mut dropped,
-                GhostPair::Skip => return,
-            }
-        } else if PLANES && p.flags[j] & GHOST != 0 {
-            match ghosts.pair_rule(&p.id, i, j) {
-                GhostPair::Both => {}
-                GhostPair::RealOnly => add_j = false,
-                GhostPair::Skip => return,
-            }
+        let acc = &mut acc_i;
+        // An image's rates are discarded: of a pair with one, only i's side is computed, and a
+        // wall i (which gives terms only to fluid j) has none to compute.
+        let add_j = !(PLANES && p.flags[j] & GHOST != 0);
+        if !FLUID_I && !add_j {
+            return;
         }
         // j's kind is tested once and each case compiled apart (as i's is), so the terms see
         // it as a constant: the fluid-fluid pair carries no wall clamp or kind test.

@@ -101,6 +101,84 @@ pub struct PermuteScratch<const D: usize> {
     origin: Vec<u16>,
 }
 
+/// Applies `f` (a closure-like expression over `v`, any array's Vec) to every per-particle array.
+macro_rules! every_array {
+    ($p:ident, |$v:ident| $e:expr) => {{
+        {
+            let $v = &mut $p.x;
+            $e;
+        }
+        {
+            let $v = &mut $p.v;
+            $e;
+        }
+        {
+            let $v = &mut $p.v_eval;
+            $e;
+        }
+        {
+            let $v = &mut $p.v_visc;
+            $e;
+        }
+        {
+            let $v = &mut $p.a;
+            $e;
+        }
+        {
+            let $v = &mut $p.drift;
+            $e;
+        }
+        {
+            let $v = &mut $p.rho;
+            $e;
+        }
+        {
+            let $v = &mut $p.rho_eval;
+            $e;
+        }
+        {
+            let $v = &mut $p.drho;
+            $e;
+        }
+        {
+            let $v = &mut $p.p;
+            $e;
+        }
+        {
+            let $v = &mut $p.p_over_rho2;
+            $e;
+        }
+        {
+            let $v = &mut $p.m;
+            $e;
+        }
+        {
+            let $v = &mut $p.eta;
+            $e;
+        }
+        {
+            let $v = &mut $p.stress;
+            $e;
+        }
+        {
+            let $v = &mut $p.kind;
+            $e;
+        }
+        {
+            let $v = &mut $p.id;
+            $e;
+        }
+        {
+            let $v = &mut $p.origin;
+            $e;
+        }
+        {
+            let $v = &mut $p.flags;
+            $e;
+        }
+    }};
+}
+
 fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32], scratch: &mut Vec<T>) {
     scratch.clear();
     scratch.par_extend(perm.par_iter().map(|&i| v[i as usize]));
@@ -175,24 +253,12 @@ impl<const D: usize> Particles<D> {
             let mut k = keep.iter();
             v.retain(|_| *k.next().unwrap_or(&true));
         }
-        r(&mut self.x, keep);
-        r(&mut self.v, keep);
-        r(&mut self.v_eval, keep);
-        r(&mut self.v_visc, keep);
-        r(&mut self.a, keep);
-        r(&mut self.drift, keep);
-        r(&mut self.rho, keep);
-        r(&mut self.rho_eval, keep);
-        r(&mut self.drho, keep);
-        r(&mut self.p, keep);
-        r(&mut self.p_over_rho2, keep);
-        r(&mut self.m, keep);
-        r(&mut self.eta, keep);
-        r(&mut self.stress, keep);
-        r(&mut self.kind, keep);
-        r(&mut self.id, keep);
-        r(&mut self.origin, keep);
-        r(&mut self.flags, keep);
+        every_array!(self, |v| r(v, keep));
+    }
+
+    /// Keep the first `n` particles.
+    pub fn truncate(&mut self, n: usize) {
+        every_array!(self, |v| v.truncate(n));
     }
 
     pub fn count(&self, kind: Kind) -> usize {

@@ -108,7 +108,7 @@ fn evaluate_with<K: Kernel, T: TermSet, const D: usize>(
     // The outputs are moved out for the pass so it can read the rest of `p` while writing them.
     let (mut a, mut drho) = (std::mem::take(&mut p.a), std::mem::take(&mut p.drho));
     let mut drift = std::mem::take(&mut p.drift);
-    pairs::force_pass_pairs::<K, T, D>(&c, kernel, grid, p, &mut a, &mut drho, &mut drift, ghosts);
+    pairs::force_pass_pairs::<K, T, D>(&c, kernel, grid, p, &mut a, &mut drho, &mut drift);
     if let Some(s) = &model.shifting {
         physics::shifting_pass(s, kernel, grid, p, &mut a, &mut drho, &mut drift);
     }
@@ -216,8 +216,9 @@ impl<const D: usize> Simulation<D> {
     /// With symmetry planes the grid is built with the mirror images, which are removed at the
     /// end: the grid then no longer indexes the particles (see [`Simulation::grid_is_current`]).
     pub fn evaluate(&mut self) -> Result<()> {
+        let n_real = self.particles.len();
         self.ghosts.append(&mut self.particles, self.spec.support);
-        if let Err(e) = self.grid.rebuild(&self.spec, &self.particles.x) {
+        if let Err(e) = self.grid.rebuild_with_images(&self.spec, &self.particles.x, n_real) {
             self.ghosts.discard_unsorted(&mut self.particles);
             return Err(e);
         }

@@ -5,11 +5,13 @@
 //! kept side. For each rate evaluation, every particle within the kernel support of a plane
 //! gets a ghost: its position reflected, the normal components of its velocities reversed, its
 //! density, mass and kind the same (near a corner of two planes, one ghost per subset of the
-//! planes it is near). Ghosts join the grid like any particle, so every pass sees a full
-//! support; after each per-particle stage ([`Ghosts::sync`]) they copy the state their source
-//! computed (wall pressure, viscosity, normals), since a ghost's own support reaches past the
-//! ghost layer. Their rates are discarded and they are removed when the evaluation ends, so
-//! nothing outside [`crate::sim::Simulation::evaluate`] sees them, and checkpoints hold none.
+//! planes it is near). Ghosts join the grid in a layer of their own, after every real particle
+//! ([`crate::grid::Grid::rebuild_with_images`]), so every pass sees a full support; after each
+//! per-particle stage ([`Ghosts::sync`]) they copy the state their source computed (wall
+//! pressure, viscosity, normals), since a ghost's own support reaches past the ghost layer.
+//! Only real particles start a pair, and a ghost's side of a pair is never computed
+//! ([`crate::pairs`]). Ghosts are removed when the evaluation ends, so nothing outside
+//! [`crate::sim::Simulation::evaluate`] sees them, and checkpoints hold none.
 //!
 //! A fluid particle that the drift carries across a plane is reflected back ([`Planes::reflect`]):
 //! its twin of the full flow crosses the other way.
@@ -108,28 +110,7 @@ pub struct Ghosts<const D: usize> {
     appended: Vec<(u32, u8)>,
     /// (ghost index, source index, plane mask) in the current (sorted) order.
     pub pairs: Vec<(u32, u32, u8)>,
-    /// The planes each real particle has images in, by its index before the sort.
-    near: Vec<u8>,
-    /// In the current order: for a real particle the planes it has images in, for a ghost
-    /// the planes it is the image in (see [`Ghosts::pair_rule`]).
-    masks: Vec<u8>,
     planes: Planes<D>,
-}
-
-/// What the pair pass does with a pair of a real particle r and a ghost g, the image of s in
-/// the planes m. The pair (r, g) has a twin, (s, image of r in m), that is its mirror image;
-/// the ghost's side of one is the mirror of the real side of the other. So of two twins only
-/// one is computed, and the ghost's rates from it are mirrored into its source afterwards
-/// ([`Ghosts::fold_into_sources`]): the real-ghost pairs cost half.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GhostPair {
-    /// Both sides: r's terms to r, the ghost's to the ghost (and from it, mirrored, to s).
-    Both,
-    /// r's terms only: the pair is its own twin (r = s), or r has no image in m to make one
-    /// (r lies on a plane of m).
-    RealOnly,
-    /// Its twin is computed instead.
-    Skip,
 }
 
 impl<const D: usize> Ghosts<D> {
@@ -143,7 +124,6 @@ impl<const D: usize> Ghosts<D> {
         self.n_real = p.len();
         self.appended.clear();
         self.pairs.clear();
-        self.near.clear();
         if self.planes.is_empty() {
             return;
         }
@@ -154,7 +134,6 @@ impl<const D: usize> Ghosts<D> {
                 d > 0.0 && d < support
             });
             let near: u8 = near.fold(0, |m, k| m | 1 << k);
-            self.near.push(near);
             // Every non-empty subset of `near`, in increasing order.
             let mut sub = near;
             let mut subsets = Vec::new();
@@ -198,50 +177,6 @@ impl<const D: usize> Ghosts<D> {
             let g = new_of_old[self.n_real + k];
             self.pairs.push((g, new_of_old[s as usize], mask));
         }
-        self.masks.clear();
-        self.masks.extend(perm.iter().map(|&old| {
-            let old = old as usize;
-            if old < self.n_real {
-                self.near[old]
-            } else {
-                self.appended[old - self.n_real].1
-            }
-        }));
-    }
-
-    /// Which sides of the pair of real particle `r` and ghost `g` to compute (`id` the particle
-    /// ids: a ghost carries its source's). Of two twins, the one whose real particle has the
-    /// lower id is computed.
-    #[inline(always)]
-    pub fn pair_rule(&self, id: &[u64], r: usize, g: usize) -> GhostPair {
-        let m = self.masks[g];
-        if self.masks[r] & m != m {
-            return GhostPair::RealOnly;
-        }
-        match id[r].cmp(&id[g]) {
-            std::cmp::Ordering::Less => GhostPair::Both,
-            std::cmp::Ordering::Equal => GhostPair::RealOnly,
-            std::cmp::Ordering::Greater => GhostPair::Skip,
-        }
-    }
-
-    /// After the pair pass: add each ghost's rates, mirrored, to its source (if fluid), which
-    /// gets them from the twin pairs that were skipped (see [`GhostPair`]).
-    pub fn fold_into_sources(
-        &self,
-        fluid: impl Fn(usize) -> bool,
-        a: &mut [Vector<D>],
-        drho: &mut [f64],
-        drift: &mut [Vector<D>],
-    ) {
-        for &(g, s, mask) in &self.pairs {
-            let (g, s) = (g as usize, s as usize);
-            if fluid(s) {
-                a[s] += self.planes.mirror_vector(mask, &a[g]);
-                drho[s] += drho[g];
-                drift[s] += self.planes.mirror_vector(mask, &drift[g]);
-            }
-        }
     }
 
     /// Whether this evaluation has ghosts.
@@ -263,17 +198,12 @@ impl<const D: usize> Ghosts<D> {
         }
     }
 
-    /// Remove the ghosts (the real particles keep their order).
+    /// Remove the ghosts, which the grid sorted after every real particle.
     pub fn remove(&mut self, p: &mut Particles<D>) {
-        if self.pairs.is_empty() {
-            self.appended.clear();
-            return;
+        if !self.pairs.is_empty() {
+            debug_assert!(self.pairs.iter().all(|&(g, _, _)| g as usize >= self.n_real));
+            p.truncate(self.n_real);
         }
-        let mut keep = vec![true; p.len()];
-        for &(g, _, _) in &self.pairs {
-            keep[g as usize] = false;
-        }
-        p.retain(&keep);
         self.pairs.clear();
         self.appended.clear();
     }

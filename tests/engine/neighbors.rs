@@ -5,7 +5,9 @@
 //!
 //! The grid is used as the simulation uses it: `rebuild` on the unsorted positions, permute the
 //! positions by `perm`, then query with sorted indices. The brute force runs on the same sorted
-//! positions, so both sides speak of the same indices.
+//! positions, so both sides speak of the same indices. Random clouds also mark their last
+//! points as mirror images (`rebuild_with_images`): images must sort after every real point,
+//! the slabs must hold the real points alone, and every query must still see all neighbours.
 
 use nalgebra::SVector;
 use proptest::prelude::*;
@@ -27,7 +29,17 @@ fn grid_lists<const D: usize>(
     spec: &GridSpec<D>,
     x: &[V<D>],
 ) -> (Vec<V<D>>, Vec<Vec<(usize, V<D>)>>) {
-    grid.rebuild(spec, x).expect("rebuild");
+    grid_lists_with_images(grid, spec, x, x.len())
+}
+
+/// [`grid_lists`] with the points from `n_real` on given to the grid as mirror images.
+fn grid_lists_with_images<const D: usize>(
+    grid: &mut Grid<D>,
+    spec: &GridSpec<D>,
+    x: &[V<D>],
+    n_real: usize,
+) -> (Vec<V<D>>, Vec<Vec<(usize, V<D>)>>) {
+    grid.rebuild_with_images(spec, x, n_real).expect("rebuild");
     let n = x.len();
     assert_eq!(grid.perm.len(), n, "perm has one entry per particle");
     let mut seen = vec![false; n];
@@ -35,6 +47,16 @@ fn grid_lists<const D: usize>(
         assert!(!seen[p as usize], "perm repeats index {p}");
         seen[p as usize] = true;
     }
+    assert_eq!(grid.has_images(), n_real < n);
+    assert!(grid.perm[..n_real].iter().all(|&p| (p as usize) < n_real), "an image sorted among the real points");
+    // The slabs tile the real points, in order.
+    let mut next = 0;
+    for &(lo, hi) in grid.slabs() {
+        assert_eq!(lo, next, "slabs are not contiguous");
+        assert!(hi >= lo);
+        next = hi;
+    }
+    assert_eq!(next, n_real, "the slabs do not end at the last real point");
     let xs: Vec<V<D>> = grid.perm.iter().map(|&k| x[k as usize]).collect();
     let lists = (0..n)
         .map(|i| {
@@ -66,7 +88,17 @@ fn check_against_brute<const D: usize>(
     spec: &GridSpec<D>,
     x: &[V<D>],
 ) -> Result<(usize, usize), TestCaseError> {
-    let (xs, lists) = grid_lists(grid, spec, x);
+    check_against_brute_with_images(grid, spec, x, x.len())
+}
+
+/// [`check_against_brute`] with the points from `n_real` on given as mirror images.
+fn check_against_brute_with_images<const D: usize>(
+    grid: &mut Grid<D>,
+    spec: &GridSpec<D>,
+    x: &[V<D>],
+    n_real: usize,
+) -> Result<(usize, usize), TestCaseError> {
+    let (xs, lists) = grid_lists_with_images(grid, spec, x, n_real);
     let scale = (0..D)
         .map(|a| spec.hi[a].abs().max(spec.lo[a].abs()))
         .fold(0.0, f64::max)
@@ -173,6 +205,8 @@ struct Case<const D: usize> {
     sparse: bool,
     /// Cluster centres (fractions of the box) for the sparse layout.
     centres: Vec<[f64; D]>,
+    /// Share of the points (the last ones) given to the grid as mirror images.
+    images: f64,
 }
 
 fn case_strategy<const D: usize>(sparse: bool) -> impl Strategy<Value = Case<D>> {
@@ -186,8 +220,9 @@ fn case_strategy<const D: usize>(sparse: bool) -> impl Strategy<Value = Case<D>>
         prop::collection::vec(prop::array::uniform::<_, D>(0.0..1.0f64), 1..250),
         prop_oneof![Just(0u32), Just(1), Just(2), Just(4)],
         prop::collection::vec(prop::array::uniform::<_, D>(0.0..1.0f64), 1..6),
+        prop_oneof![Just(0.0), 0.0..=1.0f64],
     )
-        .prop_map(move |(periodic, len, lo, support, frac, snap, centres)| Case {
+        .prop_map(move |(periodic, len, lo, support, frac, snap, centres, images)| Case {
             periodic,
             len,
             lo,
@@ -196,6 +231,7 @@ fn case_strategy<const D: usize>(sparse: bool) -> impl Strategy<Value = Case<D>>
             snap,
             sparse,
             centres,
+            images,
         })
 }
 
@@ -241,7 +277,8 @@ fn run_case<const D: usize>(c: &Case<D>) -> Result<(), TestCaseError> {
     let warm_len = if c.sparse { 4.5 } else { 3000.0 };
     let (spec2, x2) = realise(&Case { sparse: !c.sparse, len: [warm_len; D], ..c.clone() });
     grid.rebuild(&spec2, &x2).expect("warm-up rebuild");
-    check_against_brute(&mut grid, &spec, &x)?;
+    let n_real = x.len() - (c.images * x.len() as f64).floor() as usize;
+    check_against_brute_with_images(&mut grid, &spec, &x, n_real)?;
     Ok(())
 }
 

@@ -44,16 +44,7 @@ fn rates<T: TermSet, const D: usize>(s: &Simulation<D>, pairs: bool) -> Rates<D>
     let n = s.particles.len();
     let (mut a, mut drho, mut xs) = (vec![Vector::<D>::zeros(); n], vec![0.0; n], vec![Vector::<D>::zeros(); n]);
     if pairs {
-        force_pass_pairs::<CubicSpline, T, D>(
-            &c,
-            k,
-            &s.grid,
-            &s.particles,
-            &mut a,
-            &mut drho,
-            &mut xs,
-            &Ghosts::default(),
-        );
+        force_pass_pairs::<CubicSpline, T, D>(&c, k, &s.grid, &s.particles, &mut a, &mut drho, &mut xs);
     } else {
         force_pass_gather::<CubicSpline, T, D>(&c, k, &s.grid, &s.particles, &mut a, &mut drho, &mut xs);
     }
