@@ -25,7 +25,7 @@ scenes=(
   "pressure-only|--particles 20000 --steps 10 $pressure_only"
   "all-terms|--particles 20000 --steps 10 $all_terms"
   "power-law|--particles 20000 --steps 10 $power_law"
-  "jets|--scene impinging-jets --steps 2000 --warmup 0"
+  "jets|--scene impinging-jets --steps 2000 --warmup 0 --set dx=0.0003 --set symmetry=none --set outflow_radius=0.06"
   "box-h1.3|--scene benches/scenes/fluid-box-3d.toml --dx 0.011111111111111112 --steps 10"
   "box-h2.0|--scene benches/scenes/fluid-box-3d.toml --dx 0.011111111111111112 --steps 10 --set h_over_dx=2.0"
   "pysph-cube|--scene benches/scenes/pysph-cube-3d.toml --particles 20000 --steps 10"

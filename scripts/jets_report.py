@@ -34,6 +34,19 @@ PAPER_DX = 0.00015
 REUSE_ONLY = False
 
 
+# The scene's defaults before issue 20 (the full domain at 0.3 mm with the 30 d outflow), which the
+# studies' records were made with. They are pinned where a study does not set them, and a record of
+# the command without the pins is the same run.
+PRE_ISSUE_20 = {"dx": 0.0003, "symmetry": "none", "outflow_radius": 0.06}
+
+
+def pinned(args, overrides):
+    """``args`` with PRE_ISSUE_20's keys that ``overrides`` does not set, and the command as it
+    was recorded before the pins (``args`` itself), for the reuse test."""
+    extra = [a for k, v in PRE_ISSUE_20.items() if k not in overrides for a in ("--set", f"{k}={v}")]
+    return args + extra, " ".join(args)
+
+
 def run(name, runs_dir, overrides, t_end, window):
     out = runs_dir / name
     # The Rust runner of this checkout when built (cargo build --release), else the console script;
@@ -42,9 +55,10 @@ def run(name, runs_dir, overrides, t_end, window):
     args = ["sphjet", "run", "impinging-jets", "--out", str(out), "--t-end", repr(t_end)]
     for k, v in overrides.items():
         args += ["--set", f"{k}={v}"]
+    args, legacy = pinned(args, overrides)
     cmd_file = out / "command.txt"
     # A finished run of the same command is reused (delete the folder to force a rerun).
-    done = cmd_file.exists() and cmd_file.read_text() == " ".join(args) and (out / "summary.json").exists()
+    done = cmd_file.exists() and cmd_file.read_text() in (" ".join(args), legacy) and (out / "summary.json").exists()
     # A run that failed is rerun (the engine may have changed), except under --reuse-only,
     # which reports it as it ended.
     if done and not REUSE_ONLY and json.loads((out / "summary.json").read_text()).get("status") != "completed":

@@ -30,6 +30,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import jets_report as jr  # noqa: E402
+
 DOCS = ROOT / "docs"
 PICS = DOCS / "spray"
 HALF_ANGLE = math.radians(30)
@@ -105,8 +108,11 @@ def run(out, scene, overrides, reuse_only):
     from sphjet.post import post_process
 
     args = ["sphjet", "run", scene, "--out", str(out)] + [a for k, v in overrides.items() for a in ("--set", f"{k}={v}")]
+    legacy = " ".join(args)
+    if scene == "impinging-jets":
+        args, legacy = jr.pinned(args, overrides)
     cmd_file = out / "command.txt"
-    done = cmd_file.exists() and cmd_file.read_text() == " ".join(args) and (out / "summary.json").exists()
+    done = cmd_file.exists() and cmd_file.read_text() in (" ".join(args), legacy) and (out / "summary.json").exists()
     if not done:
         if reuse_only:
             print("not run (--reuse-only):", out.name, flush=True)

@@ -330,10 +330,11 @@ def render(res) -> list[str]:
     w("The position-binned deviation at 3 d does not fall from 0.15 to 0.1 mm (0.25 to 0.27): it is the near-field "
       "geometry described above, not resolution. Binned by the crossing velocity, the deviation halves with each "
       "refinement, to 3-4 % at 0.1 mm.\n")
-    w("A finer default: the candidates are measured back to back by `scripts/default_candidates.py` (the section "
-      "\"A finer default: candidates\" below). Sessions 12 and 13 measured the 0.2 mm quarter with the 10 d outflow "
-      "by hand at 1.92 and 1.98 times the default's wall time; the quarter's sheet, which lies in the plane between the "
-      "jets, carries one mirror image per particle, and each image costs a neighbour search.\n")
+    w("A finer default: since session 18 the scene's defaults are the yz quarter at 0.2 mm with the 10 d outflow, "
+      "to 12 ms (the sections \"A finer default\" below: the candidates measured back to back by "
+      "`scripts/default_candidates.py`, and their run-to-run scatter by `scripts/default_ensemble.py`). The runs of "
+      "this study were made when the defaults were the full domain at 0.3 mm with the 30 d outflow; every row sets "
+      "its domain and outflow.\n")
     for r in res["runs"]:
         if r.get("picture"):
             label = {"none": "full domain", "z": "z half", "yz": "yz quarter, unfolded"}[r["symmetry"]]

@@ -40,8 +40,16 @@ pub fn estimate_particles(s: &Scene) -> f64 {
     }
     let capacity: f64 = (0..d).map(|a| (s.domain.max[a] - s.domain.min[a]) / s.dx).product();
     for z in &s.nozzles {
+        // A nozzle beyond a symmetry plane is not built; one centred on a plane, half of it.
+        if s.beyond_symmetry(&z.centre).is_some() {
+            continue;
+        }
+        let halves = (0..s.symmetry.len())
+            .filter_map(|k| s.symmetry_side(k).map(|(a, _)| (a, s.symmetry[k].position)))
+            .filter(|&(a, pos)| a < z.centre.len() && (z.centre[a] - pos).abs() <= 1e-9 * z.diameter)
+            .count();
         let across = 0.5 * z.diameter / s.dx + 1.0;
-        let columns = if d == 3 { PI * across * across } else { 2.0 * across };
+        let columns = if d == 3 { PI * across * across } else { 2.0 * across } * 0.5f64.powi(halves as i32);
         let layers = z.buffer_layers.unwrap_or_else(|| s.wall_layers() + 1) as f64;
         n += columns * layers;
         if s.outflow.is_none() {

@@ -255,7 +255,7 @@ def test_huge_requests_are_refused_with_the_estimate():
     for name, ov in [
         ("dam-break-3d", {"dx": 1e-5}),
         ("dam-break-2d", {"domain.max": [1e6, 1e6], "block.0.max": [1e6, 1e6]}),
-        ("impinging-jets", {"nozzle.0.diameter": 1e3}),
+        ("impinging-jets", {"nozzle.0.diameter": 1e3, "symmetry": "none"}),
     ]:
         with pytest.raises(ValueError, match=r"needs about \d\.\d+e\d+ particles"):
             sphjet.Simulation.from_scene(name, ov)

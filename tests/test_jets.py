@@ -138,7 +138,8 @@ def test_thickness_of_a_uniform_disk_sheet():
 
 
 def test_nozzle_injects_its_mass_flux_and_particle_rate():
-    sim = sphjet.Simulation.from_scene("impinging-jets", {**COARSE, "outflow.radius": 0.05})
+    # The full domain: both nozzles, whole.
+    sim = sphjet.Simulation.from_scene("impinging-jets", {**COARSE, "outflow.radius": 0.05, "symmetry": "none"})
     noz = sim.nozzles()
     assert len(noz) == 2
     for n in noz:
@@ -156,7 +157,9 @@ def test_nozzle_injects_its_mass_flux_and_particle_rate():
 
 def test_outflow_accounting_balances_exactly():
     # A small region of interest (12 mm; the nozzles sit 10 mm out) so the sheet leaves it by 5 ms.
-    sim = sphjet.Simulation.from_scene("impinging-jets", {**COARSE, "outflow.radius": 0.012})
+    # The full domain, where the particle counts are the simulated ones (a quarter reports the
+    # full flow's fluxes; tests/test_symmetry.py).
+    sim = sphjet.Simulation.from_scene("impinging-jets", {**COARSE, "outflow.radius": 0.012, "symmetry": "none"})
     sim.run(t_end=0.006)
     d = sim.diagnostics()
     assert d["particles_out"] > 100
@@ -242,7 +245,7 @@ def test_unequal_jets_sheet_follows_momentum_balance(run_cli, tmp_path):
     # weaker jet's side; the fitted sheet plane (its geometry) must follow within 3°.
     out = tmp_path / "uneq"
     r = run_cli("run", "impinging-jets", "--out", str(out), "--set", "dx=0.0004", "--t-end", "0.008",
-                "--set", "nozzle.0.speed=4.7", "--set", "nozzle.1.speed=3.3")
+                "--set", "nozzle.0.speed=4.7", "--set", "nozzle.1.speed=3.3", "--set", "symmetry=z")
     assert r.returncode == 0, r.stderr
     j = json.loads((out / "summary.json").read_text())["jets"]
     assert abs(j["momentum_direction_deg"]) > 10

@@ -217,7 +217,9 @@ def test_full_disk_is_one_clear_error_and_the_last_checkpoint_survives(tmp_path)
 
     out = tmp_path / "o"
     exe = shutil.which("sphjet")
-    args = ["run", "impinging-jets", "--set", "dx=0.0005", "--t-end", "0.004", "--set", "output_interval=0.0005"]
+    # The full domain and the paper's outflow, whose growing particle count outgrows the limit.
+    args = ["run", "impinging-jets", "--set", "dx=0.0005", "--t-end", "0.004", "--set", "output_interval=0.0005",
+            "--set", "symmetry=none", "--set", "outflow_radius=0.06"]
     cmd = [exe, *args] if exe else [sys.executable, "-m", "sphjet.cli", *args]
     r = subprocess.run(
         [*cmd, "--out", str(out)], cwd=tmp_path, capture_output=True, text=True, timeout=300, preexec_fn=limit_files

@@ -453,7 +453,9 @@ fn huge_requests_are_refused_before_allocation() {
     .unwrap();
     assert_eq!(input_error(Simulation::<2>::new(s), "side 1e22 spacings away").0, "wall.0.max");
     // A nozzle 1 km across: its buffer columns (once not counted) are refused, not laid.
-    refused_as_huge::<3>(Scene::load("impinging-jets", &set("nozzle.0.diameter", "1e3")).unwrap(), "1 km nozzle");
+    // (The full domain: nozzle 0 changed alone has no mirror image.)
+    let huge_nozzle = [("nozzle.0.diameter".into(), "1e3".into()), ("symmetry".into(), "none".into())];
+    refused_as_huge::<3>(Scene::load("impinging-jets", &huge_nozzle).unwrap(), "1 km nozzle");
     // Without an outflow every injected particle stays: 1e6 s of two jets in a 20 m box.
     let mut s = Scene::load(
         "impinging-jets",
@@ -474,7 +476,11 @@ fn huge_requests_are_refused_before_allocation() {
 #[test]
 fn nozzle_and_domain_extremes_are_named() {
     // A direction of huge components is a direction (it overflowed to NaN when normalised).
-    let s = Scene::load("impinging-jets", &set("nozzle.0.direction", "[1e300, -1e300, 0.0]")).unwrap();
+    let s = Scene::load(
+        "impinging-jets",
+        &[("nozzle.0.direction".into(), "[1e300, -1e300, 0.0]".into()), ("symmetry".into(), "none".into())],
+    )
+    .unwrap();
     let sim = Simulation::<3>::new(s).expect("builds");
     assert!(sim.particles.v.iter().all(|v| v.iter().all(|x| x.is_finite())));
     // A parabolic nozzle one dx wide has columns only on its rim, where the speed is zero.

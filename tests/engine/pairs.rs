@@ -106,7 +106,8 @@ fn pairs_equal_gather_on_a_periodic_3d_box() {
 
 #[test]
 fn pairs_equal_gather_on_the_impinging_jets_sparse_grid() {
-    let s = stepped::<3>("impinging-jets", &[("dx", "0.0004")], 150);
+    // The full domain: with symmetry planes the grid held the images, removed after the step.
+    let s = stepped::<3>("impinging-jets", &[("dx", "0.0004"), ("symmetry", "none")], 150);
     agree("impinging-jets", &s);
 }
 

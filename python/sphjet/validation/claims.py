@@ -45,8 +45,11 @@ def claim_k_jets(work_dir: Path, log=print):
     out = []
     for K in (10.0, 100.0):
         d = Path(work_dir) / f"jets-K{K:g}"
+        # The full domain with the paper's 30 d outflow, as the claim was first measured (the
+        # scene's defaults before issue 20).
         cmd = [sys.executable, "-m", "sphjet.cli", "run", "impinging-jets", "--out", str(d), "--t-end", repr(JETS_T_END),
-               "--set", f"dx={JETS_DX!r}", "--set", f"p0_factor={K!r}"]
+               "--set", f"dx={JETS_DX!r}", "--set", f"p0_factor={K!r}", "--set", "symmetry=none",
+               "--set", "outflow_radius=0.06"]
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
         elapsed = time.perf_counter() - t0

@@ -827,7 +827,7 @@ def _claims_section(claims, stability):
                 _f(of.get("5d"), ".3f"),
             ]
         )
-    L.append(f"Impinging jets (the scene of the paper's 4.7 m/s case), Δx = {JETS_DX * 1e3:g} mm, t_end = {JETS_T_END * 1e3:g} ms, through `sphjet run impinging-jets --set dx={JETS_DX} --set p0_factor=K`:")
+    L.append(f"Impinging jets (the scene of the paper's 4.7 m/s case), Δx = {JETS_DX * 1e3:g} mm, t_end = {JETS_T_END * 1e3:g} ms, through `sphjet run impinging-jets --set dx={JETS_DX} --set p0_factor=K --set symmetry=none --set outflow_radius=0.06`:")
     L.append("")
     L.append(_table(["run", "status", "wall s", "steps", "mean Δt (s)", "c0 (m/s)", "max |ρ/ρ0−1|", "sheet speed / V", "max dev. from Hasson-Peck, |φ| ≤ 30°, r = 5d", "outflux / inflow at 5d"], rows))
     L.append("")
