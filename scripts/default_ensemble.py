@@ -54,6 +54,13 @@ CONFIGS = [
     # The scene's defaults since issue 20: the yz quarter at 0.2 mm, the 10 d outflow, 12 ms.
     ("default", {}, 5),
 ]
+# The issue's comparison at the paper's resolution (`--angles`): the yz quarter with the 10 d
+# outflow against the full domain with the 30 d outflow, 0.15 mm, 16 ms, as ensembles: one run
+# of each could not decide the sheet-view spray angle against the 2 % bound.
+ANGLE_CONFIGS = [
+    ("full_dx0.15mm_30d", {"dx": 0.00015, "symmetry": "none", "outflow_radius": 0.06, "t_end": 0.016}, 3),
+    ("yz_dx0.15mm_10d", {"dx": 0.00015, "symmetry": "yz", "outflow_radius": 0.02, "t_end": 0.016}, 3),
+]
 RADII = (3, 4, 5, 6, 8)
 # Ends T of the windows [0.6 T, T] also measured (s): a run to T is the first T of a longer run
 # but for its last step (shortened to end on T), so its window is read off the 16 ms members.
@@ -94,6 +101,9 @@ def member(name, overrides, k, runs_dir, reuse_only):
         "n_steps": s["n_steps"],
         "n_particles_final": s["n_particles"],
         "hp_dev": {str(rd): jr.hp_error(s, rd) for rd in RADII},
+        "spray_5d": (jr.at_radius(s, 5) or {}).get("spray", {}),
+        "outflux_5d": (jr.at_radius(s, 5) or {}).get("outflux_over_inflow"),
+        "sheet_speed": s.get("jets", {}).get("sheet_speed_over_jet_speed"),
         "hp_dev_5d_by_window_end_ms": {
             f"{1e3 * t:g}": jr.hp_error({"jets": jets.analyse(out, window=(0.6 * t, t))}, 5) for t in SHORTER
         },
@@ -169,6 +179,50 @@ def render(res) -> list[str]:
             f"Single runs of it ranged from {min(pooled):.3f} to {max(pooled):.3f}."
         )
         L.append("")
+    L += render_angles(res.get("angle_configs", []))
+    return L
+
+
+def render_angles(configs) -> list[str]:
+    """The 0.15 mm comparison (ANGLE_CONFIGS): every jets diagnostic's ensemble mean, the
+    quarter's difference from the full domain with its standard error."""
+    ok = {c["name"]: [m for m in c["runs"] if m and m.get("status") == "completed"] for c in configs}
+    full, quarter = (ok.get(name, []) for name, _, _ in ANGLE_CONFIGS)
+    if len(full) < 2 or len(quarter) < 2:
+        return []
+    measures = [(f"HP dev. {rd} d", lambda m, rd=rd: m["hp_dev"][str(rd)], "abs") for rd in RADII] + [
+        ("outflux/inflow 5 d", lambda m: m["outflux_5d"], "rel"),
+        ("sheet speed / V", lambda m: m["sheet_speed"], "rel"),
+        ("spray, sheet view 5 d (°)", lambda m: m["spray_5d"].get("sheet_view_deg"), "rel"),
+        ("spray, edge view 5 d (°)", lambda m: m["spray_5d"].get("edge_view_deg"), "rel"),
+    ]
+    L = [
+        "### The issue's comparison at Δx = 0.15 mm, as ensembles",
+        "",
+        f"`python3 scripts/default_ensemble.py --angles`: the yz quarter with the 10 d outflow ({len(quarter)} runs) "
+        f"against the full domain with the 30 d outflow ({len(full)} runs), 4.7 m/s, 16 ms, the jet speed changed by "
+        f"k·{NUDGE:g} as above. The bound is 2 %: relative, or 0.02 absolute on the Hasson & Peck deviations. "
+        "The difference's standard error combines the two ensembles' standard errors.",
+        "",
+        "| measure | full domain, per run | mean | yz quarter, per run | mean | difference | ± SE | bound |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label, get, kind in measures:
+        f, q = [get(m) for m in full], [get(m) for m in quarter]
+        sf, sq = stats(f), stats(q)
+        if sf is None or sq is None:
+            continue
+        diff, se = sq["mean"] - sf["mean"], math.hypot(sf["se"], sq["se"])
+        if kind == "rel":
+            diff, se = diff / sf["mean"], se / abs(sf["mean"])
+            cell, bound = f"{100 * diff:+.1f} % | {100 * se:.1f} %", "2 %"
+        else:
+            cell, bound = f"{diff:+.3f} | {se:.3f}", "0.02"
+        L.append(
+            f"| {label} | {', '.join(jr.fmt(x, '.3f') for x in f)} | {sf['mean']:.3f} | "
+            f"{', '.join(jr.fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {cell} | {bound} |"
+        )
+    L.append("")
     return L
 
 
@@ -177,15 +231,20 @@ def main():
     ap.add_argument("--runs-dir", default=str(ROOT / "out" / "default-ensemble"))
     ap.add_argument("--reuse-only", action="store_true")
     ap.add_argument("--members", type=int, default=None, help="members per candidate (default: each configuration's own)")
+    ap.add_argument("--angles", action="store_true", help="also the 0.15 mm comparison (ANGLE_CONFIGS: about 35 min)")
     a = ap.parse_args()
     runs_dir = Path(a.runs_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
-    configs = []
-    for name, ov, n in CONFIGS:
-        n = n if a.members is None else min(n, a.members)
-        runs = [member(name, ov, k, runs_dir, a.reuse_only) for k in offsets(n)]
-        configs.append({"name": name, "overrides": ov, "runs": runs})
-    res = {"configs": configs, "members": "3 (the reference) or 5", "nudge": NUDGE, "target": TARGET}
+    def ensemble(table, reuse_only):
+        out = []
+        for name, ov, n in table:
+            n = n if a.members is None else min(n, a.members)
+            out.append({"name": name, "overrides": ov, "runs": [member(name, ov, k, runs_dir, reuse_only) for k in offsets(n)]})
+        return out
+
+    res = {"configs": ensemble(CONFIGS, a.reuse_only), "members": "3 (the reference) or 5", "nudge": NUDGE, "target": TARGET}
+    # The 0.15 mm comparison runs only when asked; its finished members are read back always.
+    res["angle_configs"] = ensemble(ANGLE_CONFIGS, a.reuse_only or not a.angles)
     OUT_JSON.write_text(json.dumps(res, indent=1))
     jr.write_report(json.loads((ROOT / "docs" / "jets" / "results.json").read_text()))
     print("\n".join(render(res)))
