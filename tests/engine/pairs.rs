@@ -7,7 +7,6 @@ use sphjet::kernel::{CubicSpline, Kernel};
 use sphjet::math::Vector;
 use sphjet::pairs::force_pass_pairs;
 use sphjet::physics::force_pass_gather;
-use sphjet::symmetry::Ghosts;
 use sphjet::terms::{PairConstants, TermSet, Terms};
 use sphjet::Simulation;
 
