@@ -207,6 +207,7 @@ def render_angles(configs) -> list[str]:
         "| measure | full domain, per run | mean | yz quarter, per run | mean | difference | ± SE | bound |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    outside = []
     for label, get, kind in measures:
         f, q = [get(m) for m in full], [get(m) for m in quarter]
         sf, sq = stats(f), stats(q)
@@ -218,11 +219,22 @@ def render_angles(configs) -> list[str]:
             cell, bound = f"{100 * diff:+.1f} % | {100 * se:.1f} %", "2 %"
         else:
             cell, bound = f"{diff:+.3f} | {se:.3f}", "0.02"
+        # Both bounds are 0.02: relative for "rel", absolute for "abs".
+        if abs(diff) > 0.02:
+            outside.append(f"{label.split(' (')[0]} {cell.replace(' | ', ' ± ')} ({abs(diff) / se:.1f} standard errors from none)")
         L.append(
             f"| {label} | {', '.join(jr.fmt(x, '.3f') for x in f)} | {sf['mean']:.3f} | "
             f"{', '.join(jr.fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {cell} | {bound} |"
         )
     L.append("")
+    if outside:
+        L.append(
+            "Outside the bound: " + "; ".join(outside) + ". Every other measure is within it. The edge-view "
+            "angle is what the plane between the jets removes: it holds the sheet in that plane, so the sheet "
+            "cannot flap. Why the sheet-view angle is narrower too is not measured here. For the spray angles "
+            "run the full domain (`--set symmetry=none --set outflow_radius=0.06`)."
+        )
+        L.append("")
     return L
 
 
