@@ -179,11 +179,6 @@ impl<const D: usize> Ghosts<D> {
         }
     }
 
-    /// Whether this evaluation has ghosts.
-    pub fn any(&self) -> bool {
-        !self.pairs.is_empty()
-    }
-
     /// Copy to every ghost its source's state that a pass has just computed: scalars as they
     /// are, vectors reflected.
     pub fn sync(&self, scalars: &mut [&mut [f64]], vectors: &mut [&mut [Vector<D>]]) {
