@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "python"))
 
+# The installed package (pip install), never the source tree: python/ holds no compiled engine.
 from sphjet.analysis import jets  # noqa: E402
 
 D = 0.002

@@ -4,6 +4,7 @@ viscous operators' table cells), on synthetic records. Loaded from their files, 
 installed package is the one imported."""
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
@@ -12,10 +13,16 @@ SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "spray_report.py"
 
 
 def load_script(path, name):
-    """A script of scripts/ as a module, from its file."""
+    """A script of scripts/ as a module, from its file. The scripts put scripts/ on sys.path to
+    import each other; that is undone, since worker processes that later tests spawn inherit
+    this process's sys.path."""
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    saved = list(sys.path)
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.path[:] = saved
     return module
 
 

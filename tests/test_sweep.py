@@ -172,6 +172,26 @@ def test_a_worker_killed_mid_run_still_ends_with_every_run_completed_and_identic
         assert row["diagnostics.kinetic_energy"] == ref["diagnostics"]["kinetic_energy"]
 
 
+def test_workers_that_cannot_import_sphjet_are_one_clear_error_not_a_wait(tmp_path):
+    # Worker processes inherit this process's sys.path when they start: a broken sphjet put
+    # first on it is the one they import (as a source tree without its engine would be).
+    broken = tmp_path / "broken" / "sphjet"
+    broken.mkdir(parents=True)
+    (broken / "__init__.py").write_text('raise ImportError("this sphjet has no engine")\n')
+    sys.path.insert(0, str(broken.parent))
+    try:
+        cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0")
+    finally:
+        sys.path.remove(str(broken.parent))
+    with cluster, Client(cluster) as c:
+        t0 = time.perf_counter()
+        with pytest.raises(SweepError, match=r"^workers: a worker cannot import sphjet\.sweeps\.task \(ImportError: this sphjet has no engine\)"):
+            sphjet.sweep(grid_spec(dx=[0.01]), out=tmp_path / "o", client=c, progress=False)
+        assert time.perf_counter() - t0 < 60
+        # The worker is still there for a good task.
+        assert c.submit(sum, [1, 2]).result(timeout=30) == 3
+
+
 # ----------------------------------------------------------------------------- the command
 
 

@@ -10,6 +10,7 @@ Every run is a task with ``retries`` (an exception in the task) and the schedule
 from __future__ import annotations
 
 import contextlib
+import importlib
 import logging
 import os
 import signal
@@ -23,6 +24,8 @@ from typing import Any, Callable, Iterator
 import dask
 import distributed
 from distributed import Client, Event, LocalCluster
+
+from .spec import SweepError
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,19 @@ class Progress:
         self._last = line
 
 
+def check_workers(client: Client, module: str) -> None:
+    """Every worker connected now imports ``module`` (the tasks' own), or a ``SweepError``
+    says why not. A task that a worker cannot unpickle makes Dask close that worker for good,
+    so without this check a sweep on workers that lack sphjet would wait for ever."""
+    try:
+        client.run(importlib.import_module, module)
+    except Exception as e:
+        raise SweepError(
+            f"workers: a worker cannot import {module} ({type(e).__name__}: {e}); "
+            "the workers need the same sphjet installed as this process"
+        ) from e
+
+
 def _running(client: Client, keys: set[str]) -> int:
     """Our tasks being processed by a worker, at most one per worker thread."""
     try:
@@ -147,6 +163,7 @@ def run_tasks(
     the name of a Dask ``Event`` as its last argument; on Ctrl-C the event is set and the
     running tasks are waited for (``stop_grace`` s at most: they stop their runs at a step
     boundary); without it the tasks are cancelled. Returns False when stopped by Ctrl-C."""
+    check_workers(client, fn.__module__)
     token = uuid.uuid4().hex[:8]
     stop_name = f"sphjet-{label}-stop-{token}"
     event = Event(stop_name, client=client) if stoppable else None
