@@ -57,9 +57,11 @@ CONFIGS = [
 # The issue's comparison at the paper's resolution (`--angles`): the yz quarter with the 10 d
 # outflow against the full domain with the 30 d outflow, 0.15 mm, 16 ms, as ensembles: one run
 # of each could not decide the sheet-view spray angle against the 2 % bound.
+# Three runs of each (session 18) left the sheet-view angle undecided; the quarter, whose runs
+# scatter more and cost a quarter as much, has more members.
 ANGLE_CONFIGS = [
-    ("full_dx0.15mm_30d", {"dx": 0.00015, "symmetry": "none", "outflow_radius": 0.06, "t_end": 0.016}, 3),
-    ("yz_dx0.15mm_10d", {"dx": 0.00015, "symmetry": "yz", "outflow_radius": 0.02, "t_end": 0.016}, 3),
+    ("full_dx0.15mm_30d", {"dx": 0.00015, "symmetry": "none", "outflow_radius": 0.06, "t_end": 0.016}, 5),
+    ("yz_dx0.15mm_10d", {"dx": 0.00015, "symmetry": "yz", "outflow_radius": 0.02, "t_end": 0.016}, 7),
 ]
 RADII = (3, 4, 5, 6, 8)
 # Ends T of the windows [0.6 T, T] also measured (s): a run to T is the first T of a longer run
@@ -72,7 +74,35 @@ def offsets(n):
     return [(-1) ** (i + 1) * ((i + 1) // 2) for i in range(n)]
 
 
-def member(name, overrides, k, runs_dir, reuse_only):
+def recorded_members() -> dict:
+    """The members of OUT_JSON by (configuration, k): a member whose run folder is gone is
+    taken from there (the same command gives the same run), so an ensemble grows without
+    rerunning its first members."""
+    if not OUT_JSON.exists():
+        return {}
+    res = json.loads(OUT_JSON.read_text())
+    return {
+        (c["name"], m["k"]): m
+        for c in res.get("configs", []) + res.get("angle_configs", [])
+        for m in c["runs"]
+        if m and m.get("status") == "completed"
+    }
+
+
+def settings(args: list[str]) -> dict[str, str]:
+    """The ``--set KEY=VALUE`` pairs of a command."""
+    return dict(a.split("=", 1) for prev, a in zip(args, args[1:]) if prev == "--set")
+
+
+def same_run(recorded: str, args: list[str]) -> bool:
+    """Whether a recorded command is the run ``args`` would make: the same settings, wherever it
+    was written. A record made before issue 20 changed the scene's defaults lacks the pins
+    (``jets_report.PRE_ISSUE_20``) that now keep it the same run."""
+    old, new = settings(recorded.split()), settings(args)
+    return new in (old, {**{k: str(v) for k, v in jr.PRE_ISSUE_20.items()}, **old})
+
+
+def member(name, overrides, k, runs_dir, reuse_only, recorded):
     from sphjet.analysis import jets
 
     out = runs_dir / f"{name}_k{k}"
@@ -81,6 +111,9 @@ def member(name, overrides, k, runs_dir, reuse_only):
     args += [a for key, v in ov.items() for a in ("--set", f"{key}={v}")]
     record = out / "command.json"
     if not record.exists():
+        old = recorded.get((name, k))
+        if old is not None and same_run(old["command"], args):
+            return old
         if reuse_only:
             return None
         if out.exists():
@@ -183,9 +216,30 @@ def render(res) -> list[str]:
     return L
 
 
+def welch_interval(sf, sq, scale=1.0, level=0.95):
+    """Half-width of the ``level`` confidence interval of mean(q) - mean(f) (divided by
+    ``scale``), from Welch's t with the Welch-Satterthwaite degrees of freedom: with 3 to 7 runs
+    per ensemble the normal factor 1.96 would overstate what they decide."""
+    from scipy import stats as sps
+
+    vf, vq = sf["sd"] ** 2 / sf["n"], sq["sd"] ** 2 / sq["n"]
+    df = (vf + vq) ** 2 / (vf**2 / (sf["n"] - 1) + vq**2 / (sq["n"] - 1))
+    return float(sps.t.ppf(0.5 + level / 2, df)) * math.sqrt(vf + vq) / abs(scale), df
+
+
+def verdict(diff, half, bound) -> str:
+    """Within the bound (the whole interval inside it), outside (the whole interval beyond it)
+    or undecided by this many runs."""
+    if abs(diff) + half <= bound:
+        return "within"
+    if abs(diff) - half > bound:
+        return "outside"
+    return "undecided"
+
+
 def render_angles(configs) -> list[str]:
     """The 0.15 mm comparison (ANGLE_CONFIGS): every jets diagnostic's ensemble mean, the
-    quarter's difference from the full domain with its standard error."""
+    quarter's difference from the full domain with its standard error and 95 % interval."""
     ok = {c["name"]: [m for m in c["runs"] if m and m.get("status") == "completed"] for c in configs}
     full, quarter = (ok.get(name, []) for name, _, _ in ANGLE_CONFIGS)
     if len(full) < 2 or len(quarter) < 2:
@@ -202,39 +256,46 @@ def render_angles(configs) -> list[str]:
         f"`python3 scripts/default_ensemble.py --angles`: the yz quarter with the 10 d outflow ({len(quarter)} runs) "
         f"against the full domain with the 30 d outflow ({len(full)} runs), 4.7 m/s, 16 ms, the jet speed changed by "
         f"k·{NUDGE:g} as above. The bound is 2 %: relative, or 0.02 absolute on the Hasson & Peck deviations. "
-        "The difference's standard error combines the two ensembles' standard errors.",
+        "The difference's standard error combines the two ensembles' standard errors; its 95 % interval uses "
+        "Welch's t (few runs, unequal scatter). A measure is within the bound when its whole interval is, "
+        "outside when its whole interval is beyond it, and undecided otherwise.",
         "",
-        "| measure | full domain, per run | mean | yz quarter, per run | mean | difference | ± SE | bound |",
-        "|---|---|---|---|---|---|---|---|",
+        "| measure | full domain, per run | mean | yz quarter, per run | mean | difference | ± SE | 95 % interval | bound | verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    outside = []
+    found = {"outside": [], "undecided": []}
     for label, get, kind in measures:
         f, q = [get(m) for m in full], [get(m) for m in quarter]
         sf, sq = stats(f), stats(q)
         if sf is None or sq is None:
             continue
-        diff, se = sq["mean"] - sf["mean"], math.hypot(sf["se"], sq["se"])
-        if kind == "rel":
-            diff, se = diff / sf["mean"], se / abs(sf["mean"])
-            cell, bound = f"{100 * diff:+.1f} % | {100 * se:.1f} %", "2 %"
-        else:
-            cell, bound = f"{diff:+.3f} | {se:.3f}", "0.02"
+        scale = sf["mean"] if kind == "rel" else 1.0
+        diff, se = (sq["mean"] - sf["mean"]) / scale, math.hypot(sf["se"], sq["se"]) / abs(scale)
+        half, _ = welch_interval(sf, sq, scale)
         # Both bounds are 0.02: relative for "rel", absolute for "abs".
-        if abs(diff) > 0.02:
-            outside.append(f"{label.split(' (')[0]} {cell.replace(' | ', ' ± ')} ({abs(diff) / se:.1f} standard errors from none)")
+        v = verdict(diff, half, 0.02)
+        if kind == "rel":
+            cell, bound = f"{100 * diff:+.1f} % | {100 * se:.1f} % | {100 * (diff - half):+.1f} to {100 * (diff + half):+.1f} %", "2 %"
+        else:
+            cell, bound = f"{diff:+.3f} | {se:.3f} | {diff - half:+.3f} to {diff + half:+.3f}", "0.02"
+        if v in found:
+            found[v].append(f"{label.split(' (')[0]} {cell.split(' | ')[0]} (95 % interval {cell.split(' | ')[2]})")
         L.append(
             f"| {label} | {', '.join(jr.fmt(x, '.3f') for x in f)} | {sf['mean']:.3f} | "
-            f"{', '.join(jr.fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {cell} | {bound} |"
+            f"{', '.join(jr.fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {cell} | {bound} | {v} |"
         )
     L.append("")
-    if outside:
-        L.append(
-            "Outside the bound: " + "; ".join(outside) + ". Every other measure is within it. The edge-view "
-            "angle is what the plane between the jets removes: it holds the sheet in that plane, so the sheet "
-            "cannot flap. Why the sheet-view angle is narrower too is not measured here. For the spray angles "
-            "run the full domain (`--set symmetry=none --set outflow_radius=0.06`)."
-        )
-        L.append("")
+    for v, items in found.items():
+        if items:
+            L.append(f"{v.capitalize()}: " + "; ".join(items) + ".")
+    if any(found.values()):
+        L += [
+            "",
+            "Every other measure is within the bound. The edge-view angle is what the plane between the jets "
+            "removes: it holds the sheet in that plane, so the sheet cannot flap. For the spray angles run the "
+            "full domain (`--set symmetry=none --set outflow_radius=0.06`).",
+            "",
+        ]
     return L
 
 
@@ -243,15 +304,17 @@ def main():
     ap.add_argument("--runs-dir", default=str(ROOT / "out" / "default-ensemble"))
     ap.add_argument("--reuse-only", action="store_true")
     ap.add_argument("--members", type=int, default=None, help="members per candidate (default: each configuration's own)")
-    ap.add_argument("--angles", action="store_true", help="also the 0.15 mm comparison (ANGLE_CONFIGS: about 35 min)")
+    ap.add_argument("--angles", action="store_true", help="also the 0.15 mm comparison (ANGLE_CONFIGS: 5 + 7 runs, about 1 h 10 min on 2 cores)")
     a = ap.parse_args()
     runs_dir = Path(a.runs_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
+    recorded = recorded_members()
+
     def ensemble(table, reuse_only):
         out = []
         for name, ov, n in table:
             n = n if a.members is None else min(n, a.members)
-            out.append({"name": name, "overrides": ov, "runs": [member(name, ov, k, runs_dir, reuse_only) for k in offsets(n)]})
+            out.append({"name": name, "overrides": ov, "runs": [member(name, ov, k, runs_dir, reuse_only, recorded) for k in offsets(n)]})
         return out
 
     res = {"configs": ensemble(CONFIGS, a.reuse_only), "members": "3 (the reference) or 5", "nudge": NUDGE, "target": TARGET}

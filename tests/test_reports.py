@@ -120,3 +120,46 @@ def test_rewrite_between_markers_keeps_the_rest_and_refuses_a_page_without_them(
     with pytest.raises(ValueError, match="lacks the markers"):
         rewrite_between_markers(bare, "<!-- t: begin -->", "<!-- t: end -->", ["x"])
     assert bare.read_text() == "no markers\n"
+
+
+# scripts/default_ensemble.py: the verdicts of the 0.15 mm comparison and the reuse of members.
+@pytest.fixture(scope="module")
+def ensemble():
+    return load_script(SCRIPT.parent / "default_ensemble.py", "default_ensemble_under_test")
+
+
+def test_welch_interval_is_students_for_equal_ensembles_and_widens_for_unequal_ones(ensemble):
+    from scipy import stats as sps
+
+    s = {"n": 4, "mean": 0.0, "sd": 2.0}
+    half, df = ensemble.welch_interval(s, s)
+    # Equal sizes and scatter: Student's two-sample interval, 2(n - 1) degrees of freedom.
+    assert df == pytest.approx(6.0)
+    assert half == pytest.approx(sps.t.ppf(0.975, 6) * (2.0 * (2 / 4) ** 0.5))
+    # One ensemble much noisier: the degrees of freedom fall toward its own n - 1.
+    half_u, df_u = ensemble.welch_interval({"n": 4, "mean": 0, "sd": 0.1}, {"n": 4, "mean": 0, "sd": 2.0})
+    assert 3.0 <= df_u < 3.1
+    # Relative: divided by the scale.
+    assert ensemble.welch_interval(s, s, scale=-10.0)[0] == pytest.approx(half / 10)
+
+
+def test_a_verdict_needs_the_whole_interval_on_one_side_of_the_bound(ensemble):
+    assert ensemble.verdict(0.005, 0.01, 0.02) == "within"
+    assert ensemble.verdict(-0.025, 0.009, 0.02) == "undecided"
+    assert ensemble.verdict(-0.025, 0.004, 0.02) == "outside"
+    assert ensemble.verdict(0.03, 0.011, 0.02) == "undecided"
+
+
+def test_a_recorded_member_is_reused_only_for_the_same_command(ensemble, tmp_path):
+    name, ov = "yz_dx0.15mm_10d", {"dx": 0.00015, "symmetry": "yz", "outflow_radius": 0.02, "t_end": 0.016}
+    cmd = "sphjet run impinging-jets --out /elsewhere/x --set dx=0.00015 --set symmetry=yz --set outflow_radius=0.02 --set t_end=0.016 --set jet_speed=" + repr(4.7 * (1 + 2e-8 * 2))
+    old = {"k": 2, "status": "completed", "command": cmd}
+    assert ensemble.member(name, ov, 2, tmp_path, True, {(name, 2): old}) is old
+    # Another k's speed, or another Δx: not the same run, and with --reuse-only nothing runs.
+    assert ensemble.member(name, ov, -2, tmp_path, True, {(name, -2): old}) is None
+    assert ensemble.member(name, {**ov, "dx": 0.0002}, 2, tmp_path, True, {(name, 2): old}) is None
+    # A record from before the scene's defaults changed (issue 20) is the pinned full domain.
+    legacy = {"k": 0, "status": "completed", "command": "sphjet run impinging-jets --out o --set dx=0.0002 --set t_end=0.016 --set jet_speed=4.7"}
+    full = {"dx": 0.0002, "symmetry": "none", "outflow_radius": 0.06, "t_end": 0.016}
+    assert ensemble.member("full", full, 0, tmp_path, True, {("full", 0): legacy}) is legacy
+    assert ensemble.member("yz", {**full, "symmetry": "yz"}, 0, tmp_path, True, {("yz", 0): legacy}) is None
