@@ -258,7 +258,8 @@ def render_angles(configs) -> list[str]:
         f"k·{NUDGE:g} as above. The bound is 2 %: relative, or 0.02 absolute on the Hasson & Peck deviations. "
         "The difference's standard error combines the two ensembles' standard errors; its 95 % interval uses "
         "Welch's t (few runs, unequal scatter). A measure is within the bound when its whole interval is, "
-        "outside when its whole interval is beyond it, and undecided otherwise.",
+        "outside when its whole interval is beyond it, and undecided otherwise. Members run in different "
+        "sessions or on other thread counts are the same runs (a run is bit-identical across thread counts).",
         "",
         "| measure | full domain, per run | mean | yz quarter, per run | mean | difference | ± SE | 95 % interval | bound | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
