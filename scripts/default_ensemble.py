@@ -276,14 +276,14 @@ def render_angles(configs) -> list[str]:
         # Both bounds are 0.02: relative for "rel", absolute for "abs".
         v = verdict(diff, half, 0.02)
         if kind == "rel":
-            cell, bound = f"{100 * diff:+.1f} % | {100 * se:.1f} % | {100 * (diff - half):+.1f} to {100 * (diff + half):+.1f} %", "2 %"
+            d_s, se_s, ci_s, bound = f"{100 * diff:+.1f} %", f"{100 * se:.1f} %", f"{100 * (diff - half):+.1f} to {100 * (diff + half):+.1f} %", "2 %"
         else:
-            cell, bound = f"{diff:+.3f} | {se:.3f} | {diff - half:+.3f} to {diff + half:+.3f}", "0.02"
+            d_s, se_s, ci_s, bound = f"{diff:+.3f}", f"{se:.3f}", f"{diff - half:+.3f} to {diff + half:+.3f}", "0.02"
         if v in found:
-            found[v].append(f"{label.split(' (')[0]} {cell.split(' | ')[0]} (95 % interval {cell.split(' | ')[2]})")
+            found[v].append(f"{label.split(' (')[0]} {d_s} (95 % interval {ci_s})")
         L.append(
             f"| {label} | {', '.join(jr.fmt(x, '.3f') for x in f)} | {sf['mean']:.3f} | "
-            f"{', '.join(jr.fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {cell} | {bound} | {v} |"
+            f"{', '.join(jr.fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {d_s} | {se_s} | {ci_s} | {bound} | {v} |"
         )
     L.append("")
     for v, items in found.items():

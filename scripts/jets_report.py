@@ -18,7 +18,6 @@ import os
 import platform
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 
 # The installed package (pip install), never the source tree: python/ holds no compiled engine.
-from sphjet.analysis import jets  # noqa: E402
+from sphjet.analysis import jets
 
 D = 0.002
 PAPER_DX = 0.00015
