@@ -216,7 +216,7 @@ def test_short_low_resolution_run_of_the_scene(run_cli, tmp_path):
 
 def test_closed_rim_jets_report_their_sheet_against_taylor(run_cli, tmp_path):
     # A coarse, short run with surface tension (R_j/Δx = 2.5): the measures exist and carry
-    # the scene's Weber number; their values are docs/spray.md's business (finer, longer runs).
+    # the scene's Weber number; their values are docs/reports/spray.md's business (finer, longer runs).
     out = tmp_path / "rim"
     r = run_cli("run", "closed-rim-jets", "--out", str(out), "--set", "dx=0.0004", "--set", "weber=6", "--t-end", "0.03")
     assert r.returncode == 0, r.stderr

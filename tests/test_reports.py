@@ -1,4 +1,4 @@
-"""The report generators scripts/spray_report.py and scripts/viscous_forms.py: the pieces that
+"""The report generators studies/spray_report.py and studies/viscous_forms.py: the pieces that
 decide what the reports say (which runs are measured, exponents, the chain's verdicts, the
 viscous operators' table cells), on synthetic records. Loaded from their files, so the
 installed package is the one imported."""
@@ -66,7 +66,7 @@ def test_chain_section_reports_lengths_over_d_and_says_when_the_link_does_not_cl
     assert "closes in" not in steady and "single particles" not in steady
 
 
-# scripts/viscous_forms.py: the table of the two viscous operators (docs/model.md).
+# studies/viscous_forms.py: the table of the two viscous operators (docs/model.md).
 FORMS_SCRIPT = SCRIPT.parent / "viscous_forms.py"
 
 
@@ -122,7 +122,7 @@ def test_rewrite_between_markers_keeps_the_rest_and_refuses_a_page_without_them(
     assert bare.read_text() == "no markers\n"
 
 
-# scripts/default_ensemble.py: the verdicts of the 0.15 mm comparison and the reuse of members.
+# studies/default_ensemble.py: the verdicts of the 0.15 mm comparison and the reuse of members.
 @pytest.fixture(scope="module")
 def ensemble():
     return load_script(SCRIPT.parent / "default_ensemble.py", "default_ensemble_under_test")

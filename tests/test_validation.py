@@ -1,8 +1,8 @@
 """`sphjet validate --quick`: the two coarsest rungs of every validation ladder, each case's
 error held under a bound that a broken term would exceed. Each bound states the quick run's
 measured value (2-core machine, engine as of this test) and what it is there to catch; the
-full ladder and the issue's own bounds at the finest resolution are in docs/validation.md.
-Also: the report writer on the quick results and on the full run stored in docs/validation/,
+full ladder and the issue's own bounds at the finest resolution are in docs/reports/validation.md.
+Also: the report writer on the quick results and on the full run stored in docs/reports/validation/,
 and the packaged reference data."""
 
 import json
@@ -84,10 +84,10 @@ def test_report_from_the_quick_run(quick):
 
 
 def test_report_only_rewrites_the_stored_full_run_as_committed(tmp_path):
-    # docs/validation/ keeps the full run's results; the writer must turn them into the
+    # docs/reports/validation/ keeps the full run's results; the writer must turn them into the
     # committed page exactly (the page is regenerated whenever the writer changes).
-    assert validation.main(["--report-only", "--out", str(ROOT / "docs" / "validation"), "--docs", str(tmp_path)]) == 0
-    assert (tmp_path / "validation.md").read_text() == (ROOT / "docs" / "validation.md").read_text()
+    assert validation.main(["--report-only", "--out", str(ROOT / "docs" / "reports" / "validation"), "--docs", str(tmp_path)]) == 0
+    assert (tmp_path / "validation.md").read_text() == (ROOT / "docs" / "reports" / "validation.md").read_text()
 
 
 def test_report_only_needs_docs_and_a_run(tmp_path, capsys):
@@ -164,7 +164,7 @@ def test_hydrostatic(quick):
 
 def test_dam_break_front(quick):
     # Measured: 13 % ahead of Koshizuka & Oka at worst (T ≤ 2.5) at 20 across; the computed
-    # front converges ahead of both experiments (docs/validation.md: the issue's 5 % bound is
+    # front converges ahead of both experiments (docs/reports/validation.md: the issue's 5 % bound is
     # NOT met). 20 % catches a front that does not move (no gravity: x/L stays 1 against K&O's
     # 2.615 at T = 2.3, 62 %) or a collapse driven by a wrong pressure scale (the front
     # speed follows sqrt(g H) only when pressure balances gravity).
@@ -200,7 +200,7 @@ def test_laplace_pressure_2d(quick):
 
 def test_laplace_pressure_3d(quick):
     # Measured with the scene's Wendland C2 at h = 1.75 Δx: 11.3 % at R = 6 Δx, 56 % at 4
-    # (docs/validation.md: 5.4 % at 10, 3.1 % at 16). 30 % still catches the factor 2 of a
+    # (docs/reports/validation.md: 5.4 % at 10, 3.1 % at 16). 30 % still catches the factor 2 of a
     # missing delta normalisation or of a curvature taken as 1/R instead of 2/R.
     coarse, fine = finer(quick[1], "laplace-3d")
     assert fine["status"] == "ok" and fine["error"] <= 0.30, fine["errors"]
@@ -294,7 +294,7 @@ def test_viscous_drop_mode():
             deficit[nu] = 1 + s.real / lamb
             assert 0 < deficit[nu] < 0.05
         assert deficit[1e-6] / deficit[1e-8] == pytest.approx(10.0, rel=0.05)
-    # The drop cases' viscosity, as docs/validation.md quotes it.
+    # The drop cases' viscosity, as docs/reports/validation.md quotes it.
     s2 = exact.viscous_drop_mode(2, sigma, rho, 2e-5, radius, 2)
     s3 = exact.viscous_drop_mode(2, sigma, rho, 2e-5, radius, 3)
     assert -s2.real / exact.lamb_damping(2, 2e-5, radius, 2) == pytest.approx(0.855, abs=1e-3)

@@ -12,7 +12,7 @@ Modules, bottom up (each imports only modules listed before it; tests/test_impor
 - ``results``: the run folder's JSON files and the console table;
 - ``cases``: the accuracy cases and their registry ``CASES`` (name → ``Case``);
 - ``stability``: the stability matrix; ``claims``: the seed paper's two claims;
-- ``plots``: the figures; ``report``: docs/validation.md; ``cli``: ``main``.
+- ``plots``: the figures; ``report``: docs/reports/validation.md; ``cli``: ``main``.
 
 A ladder of at least three resolutions (ratio 2) gives the observed convergence order, the
 least-squares slope of −log(error) against log(resolution); ``--quick`` runs the two coarsest

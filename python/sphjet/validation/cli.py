@@ -1,6 +1,6 @@
 """``sphjet validate`` (and ``python -m sphjet.validation``): argument parsing, the full or
 partial run, ``--update`` (rerun some cases into a previous full run) and ``--report-only``.
-Results go under ``--out``; docs/validation.md is written only into an explicit ``--docs DIR``
+Results go under ``--out``; docs/reports/validation.md is written only into an explicit ``--docs DIR``
 (the repository's scripts/validation_report.sh passes its docs/)."""
 
 from __future__ import annotations
@@ -134,7 +134,7 @@ def parser() -> argparse.ArgumentParser:
         prog="sphjet validate",
         description="Speed against error on analytic and experimental cases; stability on hard cases.",
         epilog="Exit status: 0 when every run finished (a bound that is not met is reported as 'NOT met' and is "
-        "still 0, since some bounds are known not to be met; see docs/validation.md); 1 with --strict when a case "
+        "still 0, since some bounds are known not to be met; see docs/reports/validation.md); 1 with --strict when a case "
         "misses its bound at its finest resolution; 2 for a usage error.",
     )
     ap.add_argument("cases", nargs="*", metavar="CASE", help=f"cases to run (default: all): {', '.join(CASES)}")

@@ -1,4 +1,4 @@
-"""docs/validation.md from the results of a ``sphjet validate`` run: tables, figures
+"""docs/reports/validation.md from the results of a ``sphjet validate`` run: tables, figures
 (copied to DOCS/validation/), and the commentary. Every number in the text is read from the
 run's results or computed from the cases' constants and exact solutions; the few figures
 that this run does not measure (earlier runs, papers) are set apart by ``_quoted`` with
@@ -49,7 +49,7 @@ from .stability import (
     XSPH_LEVELS,
 )
 
-# The command that regenerates the repository's docs/validation.md (a full run, ~18 min on 2 cores).
+# The command that regenerates the repository's docs/reports/validation.md (a full run, ~18 min on 2 cores).
 FULL_COMMAND = "scripts/validation_report.sh"
 TAIT_GAMMA = 7.0  # the engine's Tait exponent (docs/model.md): P0 = K ρ0 v_ref² / γ
 PAPER = "Han, Qiang & Liu 2013"
@@ -203,7 +203,7 @@ def _notes(name, recs, s):
                     "Without the two terms below the KE error at t = 2 was 93.8 / 99.7 / 92.4 % at 25² / 50² / 100², the "
                     "particles lining up in strands from t ≈ 0.15 s (`--set terms.shifting.enabled=false --set "
                     "terms.density_diffusion.enabled=false` reproduces it).",
-                    "the full run before shifting existed, docs/validation/results.json at commit caa096f",
+                    "the full run before shifting existed, docs/reports/validation/results.json at commit caa096f",
                 )
                 + " The scene therefore runs with particle shifting (`terms.shifting`, Sun et al. 2017's δ+-SPH form with the "
                 "convective correction of the relative motion"
@@ -229,7 +229,7 @@ def _notes(name, recs, s):
                     "δ-SPH it is 7.3 %; without the convective correction of the shift 6.2 % (with δ-SPH). Smaller shifting "
                     "coefficients trade it for an early loss (A = 1: −5.9 % at t = 0.2, −1.1 % at t = 2); h/Δx = 1.0 gives 5.3 %, "
                     "1.5 gives 11.9 %.",
-                    "single runs at 100² (`taylor_green(100, overrides)` of sphjet.validation.cases) reported in docs/validation.md "
+                    "single runs at 100² (`taylor_green(100, overrides)` of sphjet.validation.cases) reported in docs/reports/validation.md "
                     "at commit c91d3b3",
                 )
                 + " Nothing here was chosen to pass: A = 4 is Sun et al.'s (2017) coefficient and δ = 0.1 the customary one. "
@@ -267,7 +267,7 @@ def _notes(name, recs, s):
                 "Without density diffusion the compressed square lattice rearranges along the diagonals after t ≈ 0.5 s into a "
                 "checkerboard of ±5 % pressure noise, growing with resolution: RMS 3.8 % of ρ0 g H at 80 across at t = 1 s (to see "
                 "it: `sphjet run hydrostatic-2d --set dx=0.0025 --set terms.density_diffusion.enabled=false`).",
-                "the full run before the term existed, docs/validation/results.json at commit f3e3325",
+                "the full run before the term existed, docs/reports/validation/results.json at commit f3e3325",
             )
         )
     elif name == "dam-break":
@@ -540,7 +540,7 @@ def write_report(docs, out, records, summaries, stability, claims, info):
     L.append("# Validation: speed against error, and stability on hard cases")
     L.append("")
     L.append(
-        "Regenerate everything on this page (tables, figures, `docs/validation/*.json`) from the repository root with one "
+        "Regenerate everything on this page (tables, figures, `docs/reports/validation/*.json`) from the repository root with one "
         f"command, a full run (`sphjet validate --out out/validation --docs docs`):\n\n```sh\n{FULL_COMMAND}\n```\n"
     )
     L.append(
@@ -549,7 +549,7 @@ def write_report(docs, out, records, summaries, stability, claims, info):
         "Wall times are the time spent inside `sim.run` (the Python analysis is not counted); other work on the machine "
         "shares the cores, so timings carry some noise. `sphjet validate --quick` runs the two coarsest rungs of every ladder "
         "(the pytest `tests/test_validation.py`); `sphjet validate CASE...` runs chosen cases; `--stability` the stability section "
-        "alone; `--docs DIR --report-only` rewrites this page from the results already in `--out` (`docs/validation/` holds them). "
+        "alone; `--docs DIR --report-only` rewrites this page from the results already in `--out` (`docs/reports/validation/` holds them). "
         "The code is the package `sphjet.validation` (python/sphjet/validation/: `exact`, `measures`, `references` and its `data/`, "
         "`results`, `cases`, `stability`, `claims`, `plots`, `report` for this page, `cli`)."
     )

@@ -1,14 +1,14 @@
 """The particle lattice's shear moduli under pressure against the 3-D drop's frequency
 (docs/model.md, "The lattice is a solid under pressure").
 
-    python3 scripts/lattice_rigidity.py [--records DIR] [--reuse-only]
+    python3 studies/lattice_rigidity.py [--records DIR] [--reuse-only]
 
 For each (kernel, h/Δx) in KERNELS, the drop of R = 1 mm at R = 10 Δx (the
 `drop-oscillation-3d` scene otherwise) is cut from the cubic lattice as a sphere and started
 with its mode-2 potential flow u = ½εω (2x, −y, −z), so the lattice it oscillates about is the
 sphere's own; its frequency from the damped-cosine fit of the mode-2 moment is set beside the
 lattice's two shear moduli over P (`sphjet._core.lattice_shear_moduli`). About 5 minutes on
-2 cores; each run is saved to --records and reused. Writes docs/validation/lattice-rigidity.json
+2 cores; each run is saved to --records and reused. Writes docs/reports/validation/lattice-rigidity.json
 and the table between the markers in docs/model.md.
 """
 
@@ -28,7 +28,7 @@ from sphjet.validation.measures import Clock
 from sphjet.validation.report import rewrite_between_markers
 
 ROOT = Path(__file__).resolve().parent.parent
-OUT_JSON = ROOT / "docs" / "validation" / "lattice-rigidity.json"
+OUT_JSON = ROOT / "docs" / "reports" / "validation" / "lattice-rigidity.json"
 MODEL_MD = ROOT / "docs" / "model.md"
 BEGIN, END = "<!-- lattice-rigidity: begin -->", "<!-- lattice-rigidity: end -->"
 RES = 10

@@ -2,13 +2,13 @@
 rung of every capillary validation case, side by side (docs/model.md, "The viscous operator on
 the capillary cases").
 
-    python3 scripts/viscous_forms.py [--records DIR] [--reuse-only]
+    python3 studies/viscous_forms.py [--records DIR] [--reuse-only]
 
 Each (case, operator) record is looked up in --records (``CASE-FORM.json``, the case runner's
-record), else taken from the full validation run in docs/validation/results.json when the case's
+record), else taken from the full validation run in docs/reports/validation/results.json when the case's
 own scene uses that operator; a record run with another kernel or h/Δx than the scene's is
 stale and not used. Else the case is run (about 25 minutes for all fourteen on 2 cores) and saved
-to --records. Writes docs/validation/viscous-forms.json and rewrites the table between the
+to --records. Writes docs/reports/validation/viscous-forms.json and rewrites the table between the
 markers in docs/model.md. The drops' measures are refitted from each record's mode-2 series
 (``capillary.drop_fit``), so records from before the exact-mode reference read the same way.
 """
@@ -27,7 +27,7 @@ from sphjet.validation import capillary
 from sphjet.validation.report import rewrite_between_markers
 
 ROOT = Path(__file__).resolve().parent.parent
-OUT_JSON = ROOT / "docs" / "validation" / "viscous-forms.json"
+OUT_JSON = ROOT / "docs" / "reports" / "validation" / "viscous-forms.json"
 MODEL_MD = ROOT / "docs" / "model.md"
 BEGIN, END = "<!-- viscous-forms: begin -->", "<!-- viscous-forms: end -->"
 FORMS = ("morris", "monaghan-cleary")
@@ -157,7 +157,7 @@ def main():
     ap.add_argument("--records", default=str(ROOT / "out" / "viscous-forms"))
     ap.add_argument("--reuse-only", action="store_true")
     a = ap.parse_args()
-    full_run = json.loads((ROOT / "docs" / "validation" / "results.json").read_text())
+    full_run = json.loads((ROOT / "docs" / "reports" / "validation" / "results.json").read_text())
     res = {}
     for case, (_, _, _, scene) in CASES.items():
         res[case] = {form: measures(case, get_record(case, form, Path(a.records), full_run, a.reuse_only)) for form in FORMS}

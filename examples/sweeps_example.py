@@ -1,7 +1,7 @@
 """The example sweep of docs/sweeps.md: its table (markdown, on stdout) and plot, from the
 results of `sphjet sweep examples/jets_speed_resolution.toml --out DIR`.
 
-    python3 scripts/sweeps_example.py DIR docs/sweeps/jets_speed_resolution.png
+    python3 examples/sweeps_example.py DIR docs/sweeps/jets_speed_resolution.png
 """
 
 import sys

@@ -6,7 +6,7 @@ print particle-steps per second and their ratio.
 Standalone helper, not part of the test suite. Uses only the standard library; it
 launches the PySPH interpreter of a separate venv (default /tmp/pysph-venv/bin/python).
 
-    python3 scripts/pysph_compare.py [--steps 20] [--threads 1,2] [--np 1e5] [--repeat R]
+    python3 studies/pysph_compare.py [--steps 20] [--threads 1,2] [--np 1e5] [--repeat R]
                                      [--python /tmp/pysph-venv/bin/python] [--json out.json]
 
 The sphjet side (build it first: cargo build --release --example perf_step) runs

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Scaling of one step from about 10k to 2M particles, 1 and 2 threads, with peak memory per
-particle; prints a Markdown table (docs/performance.md). The scene is the 3-D dam break by
+particle; prints a Markdown table (docs/reports/performance.md). The scene is the 3-D dam break by
 default; `--scene benches/scenes/fluid-box-3d.toml` (a periodic box of water, no walls) keeps
 the same composition at every size.
 
@@ -8,7 +8,7 @@ Runs the Rust example `perf_step` (build it first: `cargo build --release --exam
 once per (size, threads); each run builds the scene, takes `--warmup` steps, then times
 `--steps` steps and reports wall and CPU seconds and VmHWM (see examples/perf_step.rs).
 
-    python3 scripts/perf_scaling.py [--scene S] [--sizes 10000,100000,...] [--threads 1,2] [--json out.json]
+    python3 studies/perf_scaling.py [--scene S] [--sizes 10000,100000,...] [--threads 1,2] [--json out.json]
 
 With `--against K` (a per-axis count, with `--per-axis`), each size is instead timed in one
 process with the box of K per side, blocks of two steps alternating between the two
