@@ -10,6 +10,7 @@ The engine is Rust (``sphjet._core``); this package adds case set-up helpers and
 
 from __future__ import annotations
 
+import enum
 import sys
 from os import PathLike
 from typing import Any, Callable
@@ -18,8 +19,17 @@ from . import _core
 from ._core import SimulationError, scene_descriptions, scenes, show_scene
 from .post import post_process
 
-__all__ = ["Simulation", "SimulationError", "scenes", "scene_descriptions", "show_scene", "sweep", "__version__"]
+__all__ = ["Kind", "Simulation", "SimulationError", "scenes", "scene_descriptions", "show_scene", "sweep", "__version__"]
 __version__: str = _core.__version__
+
+
+class Kind(enum.IntEnum):
+    """What a particle is: the values of ``Simulation.kind``, of frames and of checkpoints."""
+
+    FLUID = 0
+    WALL = 1
+    #: A nozzle buffer particle: moving at the jet speed, it becomes fluid at the exit plane.
+    INLET = 2
 
 
 class Simulation(_core.Simulation):
