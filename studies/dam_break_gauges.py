@@ -2,7 +2,7 @@
 ways (its built-in gauges, 20 and 60 mm above the floor), prints the noise of each signal and
 writes docs/setup/dam-break-wall-pressure.png.
 
-    python studies/dam_break_gauges.py [--out out/dam-gauges] [--docs docs]
+    python3 -m studies.dam_break_gauges [--out out/dam-gauges] [--docs docs]
 
 Noise: the RMS of the signal minus its centred 11 ms moving average after the impact
 (t > 0.3 s), in units of rho0 g H (H = 0.292 m, the column's height).

@@ -1,35 +1,35 @@
 """Candidates for a finer default `sphjet run` (issue 20): wall time against the Hasson & Peck
 deviation at 5 d, measured back to back.
 
-    python3 studies/default_candidates.py [--reuse-only]
+    python3 -m studies.default_candidates [--reuse-only]
 
-Runs `sphjet run impinging-jets` (the console script: the run and its post-processing, as a
-user runs the main job) with today's defaults and with each candidate's `--set` overrides,
-one after the other, into out/default-candidates/<name>. For each it records the command's
-wall time, the run's own `wall_seconds`, and the mean |relative deviation| from Hasson & Peck
-over |φ| ≤ 30° at 5 d over the default window (the last 40 % of the run) and over the windows
-[0.6 T, T] for shorter T, which show how much the measure moves with the window alone. Writes
-docs/reports/jets/default_candidates.json and regenerates docs/reports/jets.md (section "A finer default").
+Runs `impinging-jets` (``studies.runner``: the run and its post-processing, as a user runs
+the main job) with today's defaults and with each candidate's overrides, one after the other,
+into out/default-candidates/<name>. For each it records the command's wall time, the run's
+own `wall_seconds`, and the mean |relative deviation| from Hasson & Peck over |φ| ≤ 30° at
+5 d over the default window (the last 40 % of the run) and over the windows [0.6 T, T] for
+shorter T, which show how much the measure moves with the window alone. Writes
+docs/reports/jets/default_candidates.json (under --reuse-only a run whose folder is gone is
+taken from it); the section "A finer default: candidates" of docs/reports/jets.md
+(``python3 -m studies.jets_page``) is :func:`render`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
-import subprocess
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import jets_report as jr  # noqa: E402
+from . import runner
+from .jets_common import JETS, ROOT, fmt, hp_error, machine, stored, window_deviation
 
-OUT_JSON = ROOT / "docs" / "reports" / "jets" / "default_candidates.json"
+OUT_JSON = JETS / "default_candidates.json"
+#: A fresh run's command wall time, kept in its folder (a reused run keeps its first).
+WALL_FILE = "study-wall.json"
 # The issue's bound: at least as accurate as the 0.2 mm full-domain run (5 d deviation 0.139).
 TARGET = 0.14
-# (name, overrides); "default" first: every ratio is against it, in the same session.
+# (name, overrides); every ratio is against "previous_default", measured back to back with the rest.
 # Before issue 20 the scene's defaults were the full domain at 0.3 mm with the 30 d outflow, to
 # 20 ms; since, the yz quarter at 0.2 mm with the 10 d outflow, to 12 ms (cases/impinging-jets.toml).
 PREVIOUS_DEFAULT = {"dx": 0.0003, "symmetry": "none", "outflow_radius": 0.06, "t_end": 0.02}
@@ -44,60 +44,44 @@ CANDIDATES = [
 WINDOW_ENDS = [0.010, 0.012, 0.014, 0.016]
 
 
-def command(out, overrides):
-    return ["sphjet", "run", "impinging-jets", "--out", str(out)] + [a for k, v in overrides.items() for a in ("--set", f"{k}={v}")]
-
-
-def measure(name, overrides, runs_dir, reuse_only):
-    from sphjet.analysis import jets
-
-    out = runs_dir / name
-    args = command(out, overrides)
-    record = out / "command.json"
-    if not (reuse_only and record.exists()):
-        if reuse_only:
-            return {"name": name, "overrides": overrides, "status": "not run"}
-        if out.exists():
-            shutil.rmtree(out)
-        print("$", " ".join(args), flush=True)
-        t0 = time.perf_counter()
-        proc = subprocess.run(args, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        if proc.returncode != 0:
-            return {"name": name, "overrides": overrides, "status": f"failed: {proc.stderr.strip()[-300:]}"}
-        record.write_text(json.dumps({"command": " ".join(args), "command_wall_seconds": wall}))
-    rec = json.loads(record.read_text())
-    s = json.loads((out / "summary.json").read_text())
+def measure(name, overrides, runs_dir, reuse_only, recorded=None):
+    """One candidate's record; under ``reuse_only`` a run whose folder is gone is taken from
+    ``recorded``, else "not run"."""
+    out = Path(runs_dir) / name
+    t0 = time.perf_counter()
+    s, cmd = runner.run_one("impinging-jets", name, overrides, runs_dir, reuse_only=reuse_only)
+    if s is None:
+        return (recorded or {}).get(name) if reuse_only and name in (recorded or {}) else {"name": name, "overrides": overrides, "status": "not run"}
+    if not (out / WALL_FILE).exists():
+        (out / WALL_FILE).write_text(json.dumps({"command_wall_seconds": time.perf_counter() - t0}))
+    if s["status"] != "completed":
+        return {"name": name, "overrides": overrides, "status": s["status"]}
     t_end = float(s["time"])
-    windows = {
-        f"{1e3 * t:g}": jr.hp_error({"jets": jets.analyse(out, window=(0.6 * t, t))}, 5)
-        for t in WINDOW_ENDS
-        if t < t_end - 1e-12
-    }
     return {
         "name": name,
         "overrides": overrides,
         "status": s["status"],
-        "command": rec["command"],
-        "command_wall_seconds": rec["command_wall_seconds"],
+        "command": cmd,
+        "command_wall_seconds": json.loads((out / WALL_FILE).read_text())["command_wall_seconds"],
         "wall_seconds": s["wall_seconds"],
         "n_steps": s["n_steps"],
         "n_particles_final": s["n_particles"],
         "t_end": t_end,
-        "hp_dev_5d": jr.hp_error(s, 5),
-        "hp_dev_5d_by_window_end_ms": windows,
+        "hp_dev_5d": hp_error(s, 5),
+        "hp_dev_5d_by_window_end_ms": {f"{1e3 * t:g}": window_deviation(out, t) for t in WINDOW_ENDS if t < t_end - 1e-12},
     }
 
 
-def render(res) -> list[str]:
-    """The docs/reports/jets.md section for docs/reports/jets/default_candidates.json."""
+def render(res, when) -> list[str]:
+    """The docs/reports/jets.md section for docs/reports/jets/default_candidates.json, measured
+    at ``when``."""
     runs = res["runs"]
     base = next((r for r in runs if r["name"] == "previous_default" and "wall_seconds" in r), None)
     ends = [f"{1e3 * t:g}" for t in res["window_ends"]]
     L = [
         "## A finer default: candidates",
         "",
-        "Generated by `python3 studies/default_candidates.py` (raw results in `docs/reports/jets/default_candidates.json`),",
+        f"Measured by `python3 -m studies.default_candidates` at commit {when} (raw results in `docs/reports/jets/default_candidates.json`),",
         f"on {res['machine']['cpus']} CPUs ({res['machine']['processor']}), 2 threads, the candidates back to back on an",
         "otherwise idle machine. Each is `sphjet run impinging-jets` with the overrides listed (4.7 m/s); the",
         "command's wall time includes the post-processing a user waits for. `previous_default` is the scene's",
@@ -120,7 +104,7 @@ def render(res) -> list[str]:
             continue
         ratio = r["wall_seconds"] / base["wall_seconds"] if base else float("nan")
         cratio = r["command_wall_seconds"] / base["command_wall_seconds"] if base else float("nan")
-        win = " | ".join(jr.fmt(r["hp_dev_5d_by_window_end_ms"].get(e), ".3f") for e in ends)
+        win = " | ".join(fmt(r["hp_dev_5d_by_window_end_ms"].get(e), ".3f") for e in ends)
         L.append(
             f"| {r['name']} | {ov} | {r['n_particles_final']} | {r['n_steps']} | {r['wall_seconds']:.1f} | "
             f"{r['command_wall_seconds']:.1f} | {ratio:.2f} | {cratio:.2f} | {r['hp_dev_5d']:.3f} | {win} |"
@@ -129,26 +113,17 @@ def render(res) -> list[str]:
     return L
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs-dir", default=str(ROOT / "out" / "default-candidates"))
     ap.add_argument("--reuse-only", action="store_true")
-    a = ap.parse_args()
-    runs_dir = Path(a.runs_dir)
-    runs_dir.mkdir(parents=True, exist_ok=True)
-    from sphjet.validation.measures import machine
-
+    a = ap.parse_args(argv)
+    recorded = stored(OUT_JSON)
     host = machine()
-    runs = [measure(name, ov, runs_dir, a.reuse_only) for name, ov in CANDIDATES]
-    res = {
-        "runs": runs,
-        "window_ends": WINDOW_ENDS,
-        "target": TARGET,
-        "machine": {"cpus": host["cores"], "processor": host["cpu"]},
-    }
+    runs = [measure(name, ov, a.runs_dir, a.reuse_only, recorded) for name, ov in CANDIDATES]
+    res = {"runs": runs, "window_ends": WINDOW_ENDS, "target": TARGET, "machine": {"cpus": host["cpus"], "processor": host["processor"]}}
     OUT_JSON.write_text(json.dumps(res, indent=1))
-    jr.write_report(json.loads((ROOT / "docs" / "reports" / "jets" / "results.json").read_text()))
-    print("\n".join(render(res)))
+    print(f"wrote {OUT_JSON}; the page: python3 -m studies.jets_page")
 
 
 if __name__ == "__main__":

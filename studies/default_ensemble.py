@@ -1,6 +1,6 @@
 """Run-to-run scatter of the jets' 5 d Hasson & Peck deviation, for the finer default (issue 20).
 
-    python3 studies/default_ensemble.py [--reuse-only] [--members N]
+    python3 -m studies.default_ensemble [--reuse-only] [--members N] [--angles]
 
 The 5 d deviation of one run moves by a few hundredths with a round-off-sized change of the
 flow (the control row of docs/reports/jets.md), as much as the gap between the default's candidates
@@ -15,9 +15,9 @@ Candidates for the default run the yz quarter with the 10 d outflow to 16 ms (th
 10 d is established by about 7 ms: 2 ms of jet from the nozzles and 4 ms of sheet to 20 mm),
 and the scene's defaults (the chosen quarter, to 12 ms) as `default`.
 
-Runs `sphjet run impinging-jets` into out/default-ensemble/<name>_k<k>; writes
-docs/reports/jets/default_ensemble.json and regenerates docs/reports/jets.md (section "A finer default:
-run-to-run scatter").
+Runs `impinging-jets` (``studies.runner``) into out/default-ensemble/<name>_k<k>; writes
+docs/reports/jets/default_ensemble.json; the section "A finer default: run-to-run scatter" of
+docs/reports/jets.md (``python3 -m studies.jets_page``) is :func:`render`.
 """
 
 from __future__ import annotations
@@ -25,19 +25,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shutil
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import jets_report as jr  # noqa: E402
+from sphjet.sweeps.folder import plan
 
-OUT_JSON = ROOT / "docs" / "reports" / "jets" / "default_ensemble.json"
+from . import runner
+from .jets_common import JETS, PRE_ISSUE_20, ROOT, at_radius, fmt, hp_error, window_deviation
+
+OUT_JSON = JETS / "default_ensemble.json"
 TARGET = 0.14
 V = 4.7
 # Relative change of the jet speed between members.
@@ -57,7 +54,7 @@ CONFIGS = [
 # The issue's comparison at the paper's resolution (`--angles`): the yz quarter with the 10 d
 # outflow against the full domain with the 30 d outflow, 0.15 mm, 16 ms, as ensembles: one run
 # of each could not decide the sheet-view spray angle against the 2 % bound.
-# Three runs of each (session 18) left the sheet-view angle undecided; the quarter, whose runs
+# Three runs of each (commit 287bea0, 2026-12-18) left the sheet-view angle undecided; the quarter, whose runs
 # scatter more and cost a quarter as much, has more members.
 ANGLE_CONFIGS = [
     ("full_dx0.15mm_30d", {"dx": 0.00015, "symmetry": "none", "outflow_radius": 0.06, "t_end": 0.016}, 5),
@@ -94,52 +91,43 @@ def settings(args: list[str]) -> dict[str, str]:
     return dict(a.split("=", 1) for prev, a in zip(args, args[1:]) if prev == "--set")
 
 
-def same_run(recorded: str, args: list[str]) -> bool:
-    """Whether a recorded command is the run ``args`` would make: the same settings, wherever it
-    was written. A record made before issue 20 changed the scene's defaults lacks the pins
-    (``jets_report.PRE_ISSUE_20``) that now keep it the same run."""
-    old, new = settings(recorded.split()), settings(args)
-    return new in (old, {**{k: str(v) for k, v in jr.PRE_ISSUE_20.items()}, **old})
+def same_run(recorded: str, new: dict[str, str]) -> bool:
+    """Whether a recorded command is the run of the settings ``new``, wherever it was written.
+    A record made before issue 20 changed the scene's defaults lacks the pins
+    (``jets_common.PRE_ISSUE_20``) that now keep it the same run."""
+    old = settings(recorded.split())
+    return new in (old, {**{k: str(v) for k, v in PRE_ISSUE_20.items()}, **old})
 
 
 def member(name, overrides, k, runs_dir, reuse_only, recorded):
-    from sphjet.analysis import jets
-
-    out = runs_dir / f"{name}_k{k}"
-    ov = {**overrides, "jet_speed": repr(V * (1 + NUDGE * k)) if k else V}
-    args = ["sphjet", "run", "impinging-jets", "--out", str(out)]
-    args += [a for key, v in ov.items() for a in ("--set", f"{key}={v}")]
-    record = out / "command.json"
-    if not record.exists():
+    """Member k of a configuration: its record, from its run folder (run there unless
+    ``reuse_only``) or, when the folder does not hold it, from ``recorded`` when that is the
+    same run; None under ``reuse_only`` when neither has it."""
+    ov = {**overrides, "jet_speed": V * (1 + NUDGE * k) if k else V}
+    spec = {"scene": "impinging-jets", "case": [{"name": f"{name}_k{k}", **ov}]}
+    job = runner.jobs(spec, Path(runs_dir))[0]
+    out = Path(job["folder"])
+    if plan(out, job) != "skip":
         old = recorded.get((name, k))
-        if old is not None and same_run(old["command"], args):
+        if old is not None and same_run(old["command"], dict(job["overrides"])):
             return old
         if reuse_only:
             return None
-        if out.exists():
-            shutil.rmtree(out)
-        print("$", " ".join(args), flush=True)
-        t0 = time.perf_counter()
-        proc = subprocess.run(args, capture_output=True, text=True)
-        if proc.returncode != 0:
-            return {"k": k, "status": f"failed: {proc.stderr.strip()[-300:]}"}
-        record.write_text(json.dumps({"command": " ".join(args), "command_wall_seconds": time.perf_counter() - t0}))
-    s = json.loads((out / "summary.json").read_text())
-    rec = json.loads(record.read_text())
+    s = runner.run_or_reuse(spec, runs_dir)[job["name"]]
+    if s is None or s.get("status") != "completed":
+        return {"k": k, "status": f"failed: {(s or {}).get('status', 'no summary')}"}
     return {
         "k": k,
         "status": s["status"],
-        "command": rec["command"],
+        "command": runner.command(job),
         "wall_seconds": s["wall_seconds"],
         "n_steps": s["n_steps"],
         "n_particles_final": s["n_particles"],
-        "hp_dev": {str(rd): jr.hp_error(s, rd) for rd in RADII},
-        "spray_5d": (jr.at_radius(s, 5) or {}).get("spray", {}),
-        "outflux_5d": (jr.at_radius(s, 5) or {}).get("outflux_over_inflow"),
+        "hp_dev": {str(rd): hp_error(s, rd) for rd in RADII},
+        "spray_5d": (at_radius(s, 5) or {}).get("spray", {}),
+        "outflux_5d": (at_radius(s, 5) or {}).get("outflux_over_inflow"),
         "sheet_speed": s.get("jets", {}).get("sheet_speed_over_jet_speed"),
-        "hp_dev_5d_by_window_end_ms": {
-            f"{1e3 * t:g}": jr.hp_error({"jets": jets.analyse(out, window=(0.6 * t, t))}, 5) for t in SHORTER
-        },
+        "hp_dev_5d_by_window_end_ms": {f"{1e3 * t:g}": window_deviation(out, t) for t in SHORTER},
     }
 
 
@@ -151,11 +139,13 @@ def stats(values):
     return {"n": len(v), "mean": float(v.mean()), "sd": sd, "se": sd / math.sqrt(len(v))}
 
 
-def render(res) -> list[str]:
+def render(res, when) -> list[str]:
+    """The docs/reports/jets.md section for docs/reports/jets/default_ensemble.json, measured at
+    ``when``."""
     L = [
         "## A finer default: run-to-run scatter",
         "",
-        "Generated by `python3 studies/default_ensemble.py` (raw results in `docs/reports/jets/default_ensemble.json`). "
+        f"Measured by `python3 -m studies.default_ensemble` at commit {when} (raw results in `docs/reports/jets/default_ensemble.json`). "
         f"Each configuration is run {res['members']} times, its jet speed changed by k·{NUDGE:g} of itself "
         "(k = 0, ±1, ±2): round-off-sized changes that give other realisations of the same unsteady sheet. "
         "All runs at 4.7 m/s, to 16 ms except `default` (the scene's defaults: the yz quarter at 0.2 mm, the "
@@ -180,7 +170,7 @@ def render(res) -> list[str]:
             continue
         per = ", ".join(f"{m['hp_dev']['5']:.3f}" for m in ok)
         s5 = st[5]
-        others = " | ".join(jr.fmt(st[rd]["mean"] if st[rd] else None, ".3f") for rd in (3, 4, 6, 8))
+        others = " | ".join(fmt(st[rd]["mean"] if st[rd] else None, ".3f") for rd in (3, 4, 6, 8))
         short = []
         for t in SHORTER:
             vals = [m["hp_dev_5d_by_window_end_ms"][f"{1e3 * t:g}"] for m in ok]
@@ -253,13 +243,13 @@ def render_angles(configs) -> list[str]:
     L = [
         "### The issue's comparison at Δx = 0.15 mm, as ensembles",
         "",
-        f"`python3 studies/default_ensemble.py --angles`: the yz quarter with the 10 d outflow ({len(quarter)} runs) "
+        f"`python3 -m studies.default_ensemble --angles`: the yz quarter with the 10 d outflow ({len(quarter)} runs) "
         f"against the full domain with the 30 d outflow ({len(full)} runs), 4.7 m/s, 16 ms, the jet speed changed by "
         f"k·{NUDGE:g} as above. The bound is 2 %: relative, or 0.02 absolute on the Hasson & Peck deviations. "
         "The difference's standard error combines the two ensembles' standard errors; its 95 % interval uses "
         "Welch's t (few runs, unequal scatter). A measure is within the bound when its whole interval is, "
-        "outside when its whole interval is beyond it, and undecided otherwise. Members run in different "
-        "sessions or on other thread counts are the same runs (a run is bit-identical across thread counts).",
+        "outside when its whole interval is beyond it, and undecided otherwise. Members run at different "
+        "commits of the same engine or on other thread counts are the same runs (a run is bit-identical across thread counts).",
         "",
         "| measure | full domain, per run | mean | yz quarter, per run | mean | difference | ± SE | 95 % interval | bound | verdict |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -282,8 +272,8 @@ def render_angles(configs) -> list[str]:
         if v in found:
             found[v].append(f"{label.split(' (')[0]} {d_s} (95 % interval {ci_s})")
         L.append(
-            f"| {label} | {', '.join(jr.fmt(x, '.3f') for x in f)} | {sf['mean']:.3f} | "
-            f"{', '.join(jr.fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {d_s} | {se_s} | {ci_s} | {bound} | {v} |"
+            f"| {label} | {', '.join(fmt(x, '.3f') for x in f)} | {sf['mean']:.3f} | "
+            f"{', '.join(fmt(x, '.3f') for x in q)} | {sq['mean']:.3f} | {d_s} | {se_s} | {ci_s} | {bound} | {v} |"
         )
     L.append("")
     for v, items in found.items():
@@ -300,15 +290,14 @@ def render_angles(configs) -> list[str]:
     return L
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs-dir", default=str(ROOT / "out" / "default-ensemble"))
     ap.add_argument("--reuse-only", action="store_true")
     ap.add_argument("--members", type=int, default=None, help="members per candidate (default: each configuration's own)")
     ap.add_argument("--angles", action="store_true", help="also the 0.15 mm comparison (ANGLE_CONFIGS: 5 + 7 runs, about 1 h 10 min on 2 cores)")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     runs_dir = Path(a.runs_dir)
-    runs_dir.mkdir(parents=True, exist_ok=True)
     recorded = recorded_members()
 
     def ensemble(table, reuse_only):
@@ -322,8 +311,7 @@ def main():
     # The 0.15 mm comparison runs only when asked; its finished members are read back always.
     res["angle_configs"] = ensemble(ANGLE_CONFIGS, a.reuse_only or not a.angles)
     OUT_JSON.write_text(json.dumps(res, indent=1))
-    jr.write_report(json.loads((ROOT / "docs" / "reports" / "jets" / "results.json").read_text()))
-    print("\n".join(render(res)))
+    print(f"wrote {OUT_JSON}; the page: python3 -m studies.jets_page")
 
 
 if __name__ == "__main__":

@@ -64,3 +64,34 @@ def report_header(command: str, *, measured: str | None = None) -> list[str]:
         lines.append(f"> Figures measured at {measured}.")
     lines.append("")
     return lines
+
+
+def last_change(path: str | Path) -> str:
+    """``HASH, DATE`` of the last commit that changed the content of ``path`` (a record): a
+    pure move or rename does not count. ``uncommitted`` when the file differs from HEAD or git
+    does not know it."""
+    rel = str(Path(path).resolve().relative_to(ROOT))
+    try:
+        if subprocess.run(["git", "diff", "--quiet", "HEAD", "--", rel], cwd=ROOT, capture_output=True).returncode != 0:
+            return "uncommitted"
+        log = subprocess.run(
+            ["git", "log", "--follow", "--format=%x00%h %ad", "--date=short", "--raw", "--", rel],
+            cwd=ROOT, capture_output=True, text=True, check=True,
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return "uncommitted"
+    for entry in log.split("\0")[1:]:
+        head, _, raw = entry.partition("\n")
+        status = raw.strip().split("\t")[0].split()[-1:]  # ":100644 100644 OLD NEW STATUS"
+        if status == ["R100"]:
+            continue
+        h, date = head.split()
+        return f"{h}, {date}"
+    return "uncommitted"
+
+
+def measured(path: str | Path, where: str) -> str:
+    """The ``measured=`` text of :func:`report_header` for figures read from the record
+    ``path``: the commit that last changed it, its date, and ``where`` (the machine the record
+    names)."""
+    return f"commit {last_change(path)}, {where}"

@@ -1,12 +1,14 @@
 """Speed against error for the jets: full, z and yz domains, outflow at 30 d and 10 d, Δx = 0.3,
 0.2 and 0.15 mm (and 0.1 mm as a quarter), 4.7 m/s to 16 ms.
 
-    python3 studies/symmetry_study.py [--quick] [--runs-dir DIR] [--reuse-only]
+    python3 -m studies.symmetry_study [--quick] [--runs-dir DIR] [--reuse-only]
 
-Runs the built-in `impinging-jets` scene through `studies/jets_report.py`'s runner (finished runs
-of the same command are reused), writes docs/reports/jets/symmetry.json and the plot
-docs/reports/jets/symmetry_speed_error.png, and regenerates docs/reports/jets.md, whose section "Speed against
-error: symmetry planes and the outflow radius" is rendered from that file by :func:`render`.
+Runs the built-in `impinging-jets` scene (``studies.jets_common.run``: finished runs of the
+same settings are reused; under --reuse-only a run whose folder is gone is taken from the
+stored record), writes docs/reports/jets/symmetry.json and the plot
+docs/reports/jets/symmetry_speed_error.png. The section "Speed against error: symmetry planes
+and the outflow radius" of docs/reports/jets.md (``python3 -m studies.jets_page``) is rendered
+from that file by :func:`render`.
 """
 
 from __future__ import annotations
@@ -14,16 +16,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "scripts"))
+from . import jets_common
+from .jets_common import JETS, RADII_D, ROOT, RUNS, at_radius, fmt, machine, measures, run, stored, study_overrides
 
-import jets_report as jr
-
-OUT_JSON = ROOT / "docs" / "reports" / "jets" / "symmetry.json"
-PLOT = ROOT / "docs" / "reports" / "jets" / "symmetry_speed_error.png"
+OUT_JSON = JETS / "symmetry.json"
+PLOT = JETS / "symmetry_speed_error.png"
 T_END = 0.016
 SPEED = 4.7
 # The smaller outflow: the largest probe radius (8 d = 16 mm) plus 2 d.
@@ -36,7 +35,6 @@ MATRIX = (
     + [(0.00015, "yz", SMALL_OUTFLOW), (0.00015, "none", 0.06), (0.0001, "yz", SMALL_OUTFLOW)]
     + [(0.00015, "yz", 0.06), (0.00015, "z", SMALL_OUTFLOW)]
 )
-RADII_D = (3, 4, 5, 6, 8)
 # The noise floor: the full domain again with the jet speed changed by 2e-8 (relative), a
 # round-off-sized perturbation that the flow amplifies; its differences from the unperturbed
 # run are what any change of the summation order does (run with one thread beside the study,
@@ -57,23 +55,6 @@ def name_of(dx, sym, radius):
     return f"sym_{sym}_R{radius * 1e3:g}mm_dx{dx * 1e3:g}mm"
 
 
-def measures(rec):
-    """Every jets diagnostic the comparison covers, as one flat dict (None where missing)."""
-    j = rec.get("jets", {})
-    m = {}
-    for rd in RADII_D:
-        m[f"hp_mean_dev_{rd}d"] = jr.hp_error(rec, rd)
-        e = jr.at_radius(rec, rd) or {}
-        m[f"outflux_over_inflow_{rd}d"] = e.get("outflux_over_inflow")
-    e5 = jr.at_radius(rec, 5) or {}
-    m["sheet_speed_over_V"] = j.get("sheet_speed_over_jet_speed")
-    m["spray_sheet_view_deg_5d"] = e5.get("spray", {}).get("sheet_view_deg")
-    m["spray_edge_view_deg_5d"] = e5.get("spray", {}).get("edge_view_deg")
-    m["normal_vs_y_deg"] = j.get("sheet_normal_angle_to_y_deg")
-    m["breakup_distance_mm"] = None if j.get("breakup_distance") is None else 1e3 * j["breakup_distance"]
-    return {k: (None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)) for k, v in m.items()}
-
-
 # The spray angles' own noise: each run's window cut into this many equal blocks (batch means).
 ANGLE_BLOCKS = 4
 # The pairs whose angles are compared block by block: the issue's comparison, and the control.
@@ -90,7 +71,7 @@ def angle_blocks(out_dir, window, n=ANGLE_BLOCKS):
     cuts = np.linspace(t0, t1, n + 1)
     per = {"sheet_view_deg": [], "edge_view_deg": []}
     for a, b in zip(cuts[:-1], cuts[1:]):
-        e5 = jr.at_radius({"jets": jets.analyse(out_dir, window=(a, b))}, 5) or {}
+        e5 = at_radius({"jets": jets.analyse(out_dir, window=(a, b))}, 5) or {}
         for k in per:
             per[k].append(e5.get("spray", {}).get(k, float("nan")))
     out = {"blocks": n}
@@ -100,8 +81,9 @@ def angle_blocks(out_dir, window, n=ANGLE_BLOCKS):
     return out
 
 
-def angle_comparison(runs, runs_dir, window):
-    """Block statistics of the spray angles for each pair of ANGLE_PAIRS found among the runs."""
+def angle_comparison(runs, runs_dir, window, recorded=()):
+    """Block statistics of the spray angles for each pair of ANGLE_PAIRS found among the runs;
+    a pair whose run folders are gone is taken from ``recorded`` (the stored comparison)."""
     def find(key):
         if key == "control":
             return next((r for r in runs if r.get("control")), None)
@@ -112,7 +94,10 @@ def angle_comparison(runs, runs_dir, window):
         ra, rb = find(a), find(b)
         if not (ra and rb and ra.get("status") == rb.get("status") == "completed"):
             continue
-        sa, sb = (angle_blocks(runs_dir / r["name"], window) for r in (ra, rb))
+        if not all((Path(runs_dir) / r["name"] / "summary.json").exists() for r in (ra, rb)):
+            out += [row for row in recorded if (row["run"], row["reference"]) == (ra["name"], rb["name"])]
+            continue
+        sa, sb = (angle_blocks(Path(runs_dir) / r["name"], window) for r in (ra, rb))
         row = {"run": ra["name"], "reference": rb["name"], "run_blocks": sa, "reference_blocks": sb}
         for k in ("sheet_view_deg", "edge_view_deg"):
             row[k] = {"difference": sa[k]["mean"] - sb[k]["mean"], "se": math.hypot(sa[k]["se"], sb[k]["se"]),
@@ -137,32 +122,27 @@ def compare(part, ref):
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="coarse and short: checks the script, not for the report")
-    ap.add_argument("--runs-dir", default=str(ROOT / "out" / "jets-report"))
+    ap.add_argument("--runs-dir", default=str(RUNS))
     ap.add_argument("--reuse-only", action="store_true")
     ap.add_argument("--max-dx-index", type=int, default=None, help="stop after this many matrix entries")
-    args = ap.parse_args()
-    jr.REUSE_ONLY = args.reuse_only
+    args = ap.parse_args(argv)
     runs_dir = Path(args.runs_dir)
-    runs_dir.mkdir(parents=True, exist_ok=True)
+    recorded = stored(OUT_JSON)
     matrix = [(0.0006, s, r) for s in ("none", "yz") for r in (0.06, SMALL_OUTFLOW)] if args.quick else MATRIX
     t_end = 0.004 if args.quick else T_END
     runs = []
     for dx, sym, radius in matrix[: args.max_dx_index]:
-        ov = {"dx": dx, "jet_speed": SPEED}
-        if sym != "none":
-            ov["symmetry"] = sym
-        if radius != 0.06:
-            ov["outflow_radius"] = radius
-        rec = jr.run(name_of(dx, sym, radius), runs_dir, ov, t_end, (0.6 * t_end, t_end))
+        ov = study_overrides(dx, SPEED, sym, **({} if radius == 0.06 else {"outflow_radius": radius}))
+        rec = run(name_of(dx, sym, radius), runs_dir, ov, t_end, (0.6 * t_end, t_end), reuse_only=args.reuse_only, recorded=recorded)
         keep_picture(rec, (dx, sym, radius) in PICTURES)
         rec.update({"dx": dx, "symmetry": sym, "outflow_radius": radius, "measures": measures(rec)})
         runs.append(rec)
     if not args.quick:
         dx, v = CONTROL
-        rec = jr.run(f"control_perturbed_dx{dx * 1e3:g}mm", runs_dir, {"dx": dx, "jet_speed": v}, t_end, (0.6 * t_end, t_end))
+        rec = run(f"control_perturbed_dx{dx * 1e3:g}mm", runs_dir, {"dx": dx, "jet_speed": v}, t_end, (0.6 * t_end, t_end), reuse_only=args.reuse_only, recorded=recorded)
         keep_picture(rec, False)
         rec.update({"dx": dx, "symmetry": "none", "outflow_radius": 0.06, "control": True, "measures": measures(rec)})
         runs.append(rec)
@@ -173,20 +153,13 @@ def main():
             rec["wall_over_full"] = rec["wall_seconds"] / ref["wall_seconds"] if ref["wall_seconds"] else None
             # Work: final particle count × steps (a proxy for Σ particles per step).
             rec["particle_steps_over_full"] = (rec["n_particles_final"] * rec["n_steps"]) / (ref["n_particles_final"] * ref["n_steps"])
-    res = {"runs": runs, "t_end": t_end, "speed": SPEED, "quick": args.quick, "machine": jr_machine(),
-           "angle_blocks": angle_comparison(runs, runs_dir, (0.6 * t_end, t_end))}
+    old_blocks = json.loads(OUT_JSON.read_text()).get("angle_blocks", []) if OUT_JSON.exists() else []
+    res = {"runs": runs, "t_end": t_end, "speed": SPEED, "quick": args.quick, "machine": machine(),
+           "angle_blocks": angle_comparison(runs, runs_dir, (0.6 * t_end, t_end), old_blocks)}
     OUT_JSON.parent.mkdir(parents=True, exist_ok=True)
     OUT_JSON.write_text(json.dumps(res, indent=1))
     plot(res)
-    results = json.loads((ROOT / "docs" / "reports" / "jets" / "results.json").read_text())
-    jr.write_report(results)
-
-
-def jr_machine():
-    import os
-    import platform
-
-    return {"cpus": os.cpu_count(), "platform": platform.platform()}
+    print(f"wrote {OUT_JSON}; the page: python3 -m studies.jets_page")
 
 
 def plot(res):
@@ -226,12 +199,12 @@ def plot(res):
     plt.close(fig)
 
 
-def render(res) -> list[str]:
-    """The docs/reports/jets.md section for docs/reports/jets/symmetry.json."""
+def render(res, when) -> list[str]:
+    """The docs/reports/jets.md section for docs/reports/jets/symmetry.json, measured at ``when``."""
     L = []
     w = L.append
     w("## Speed against error: symmetry planes and the outflow radius\n")
-    w(f"Generated by `python3 studies/symmetry_study.py` (raw results in `docs/reports/jets/symmetry.json`). All runs at {res['speed']} m/s "
+    w(f"Measured by `python3 -m studies.symmetry_study` at commit {when} (raw results in `docs/reports/jets/symmetry.json`). All runs at {res['speed']} m/s "
       f"to {res['t_end'] * 1e3:g} ms, the flux window the last 40 %. `symmetry=z` simulates the half above the jets' plane, "
       "`symmetry=yz` also cuts at the plane between the jets (a quarter); `outflow_radius` removes fluid beyond that radius "
       "(30 d = 60 mm is the paper's, 10 d = 20 mm is the largest probe radius plus 2 d). Differences are against the full "
@@ -242,12 +215,12 @@ def render(res) -> list[str]:
     w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in res["runs"]:
         m = r["measures"]
-        label = "full, V + 2e-8 V (control)" if r.get("control") else {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
+        label = "full, V + 2e-8 V (control)" if r.get("control") else jets_common.label(r["symmetry"])
         w(
-            f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {r['status']} | {jr.fmt(r['n_particles_final'], 'd') if r['n_particles_final'] else 'n/a'} | {r['n_steps']} | "
-            f"{jr.fmt(r['wall_seconds'], '.0f')} | {jr.fmt(r.get('wall_over_full'), '.3f')} | {jr.fmt(r.get('particle_steps_over_full'), '.3f')} | "
-            + " | ".join(jr.fmt(m.get(f"hp_mean_dev_{rd}d"), ".3f") for rd in RADII_D)
-            + f" | {jr.fmt(m.get('outflux_over_inflow_5d'), '.3f')} | {jr.fmt(m.get('sheet_speed_over_V'), '.3f')} | {jr.fmt(m.get('spray_sheet_view_deg_5d'), '.1f')} | {jr.fmt(m.get('spray_edge_view_deg_5d'), '.1f')} | {jr.fmt(m.get('breakup_distance_mm'), '.1f')} |"
+            f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {r['status']} | {fmt(r['n_particles_final'], 'd') if r['n_particles_final'] else 'n/a'} | {r['n_steps']} | "
+            f"{fmt(r['wall_seconds'], '.0f')} | {fmt(r.get('wall_over_full'), '.3f')} | {fmt(r.get('particle_steps_over_full'), '.3f')} | "
+            + " | ".join(fmt(m.get(f"hp_mean_dev_{rd}d"), ".3f") for rd in RADII_D)
+            + f" | {fmt(m.get('outflux_over_inflow_5d'), '.3f')} | {fmt(m.get('sheet_speed_over_V'), '.3f')} | {fmt(m.get('spray_sheet_view_deg_5d'), '.1f')} | {fmt(m.get('spray_edge_view_deg_5d'), '.1f')} | {fmt(m.get('breakup_distance_mm'), '.1f')} |"
         )
     w("")
     w("Largest difference from the full domain (30 d outflow, same Δx), over the flux and sheet measures (Hasson & Peck "
@@ -263,9 +236,9 @@ def render(res) -> list[str]:
         fl = [c[f"outflux_over_inflow_{rd}d"] for rd in RADII_D if c.get(f"outflux_over_inflow_{rd}d") is not None]
         ang = [c[k] for k in ("spray_sheet_view_deg_5d", "spray_edge_view_deg_5d") if c.get(k) is not None]
         big = lambda xs: max(xs, key=abs) if xs else None
-        label = "full, V + 2e-8 V (control)" if r.get("control") else {"none": "full", "z": "z half", "yz": "yz quarter"}[r["symmetry"]]
-        w(f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {jr.fmt(big(hp), '+.3f')} | {jr.fmt(big(fl), '+.3f')} | "
-          f"{jr.fmt(c.get('sheet_speed_over_V'), '+.3f')} | {jr.fmt(big(ang), '+.1f')} | {jr.fmt(c.get('breakup_distance_mm'), '+.2f')} |")
+        label = "full, V + 2e-8 V (control)" if r.get("control") else jets_common.label(r["symmetry"])
+        w(f"| {r['dx'] * 1e3:g} | {label} | {r['outflow_radius'] / 0.002:g} d | {fmt(big(hp), '+.3f')} | {fmt(big(fl), '+.3f')} | "
+          f"{fmt(c.get('sheet_speed_over_V'), '+.3f')} | {fmt(big(ang), '+.1f')} | {fmt(c.get('breakup_distance_mm'), '+.2f')} |")
     w("")
     pair = {(r["symmetry"], r["outflow_radius"]): r for r in res["runs"] if r["dx"] == 0.00015 and not r.get("control")}
     full, quarter = pair.get(("none", 0.06)), pair.get(("yz", SMALL_OUTFLOW))
@@ -274,8 +247,8 @@ def render(res) -> list[str]:
           f"full domain with the 30 d outflow in {full['wall_seconds']:.0f} s, a ratio of **{quarter['wall_seconds'] / full['wall_seconds']:.3f}** "
           "(bound 1/4).\n")
     w("How the wall times were taken (2-core Intel Xeon, 2 threads): the two Δx = 0.15 mm rows of the issue's comparison "
-      "were rerun in session 13, back to back on an otherwise idle machine, with the engine that computes only one of each "
-      "real-ghost pair and its mirror twin (below); every other row is from session 12's engine, which computed both twins "
+      "were rerun at commit 1341807 (2026-12-18), back to back on an otherwise idle machine, with the engine that computes only one of each "
+      "real-ghost pair and its mirror twin (below); every other row is from the engine of commit 19b5215 (2026-12-18), which computed both twins "
       "(the same sums to round-off), and ran while builds and tests shared the cores, so its wall time is an upper bound and "
       "its ratio is noisy (the particle-steps column, final particle count × steps, is not). The control row ran on one "
       "thread. What the planes cost: every particle within 2h of a plane has a mirror image in the grid, and the sheet lies "
@@ -322,17 +295,17 @@ def render(res) -> list[str]:
     for r in res["runs"]:
         if r["symmetry"] != "yz" or r["outflow_radius"] != SMALL_OUTFLOW or not r.get("jets"):
             continue
-        e = {rd: jr.at_radius(r, rd) or {} for rd in (3, 5, 8)}
-        pos = " | ".join(jr.fmt(e[rd].get("max_rel_dev_hasson_peck_30deg"), ".3f") for rd in (3, 5, 8))
-        vel = " | ".join(jr.fmt(e[rd].get("max_rel_dev_hasson_peck_30deg_by_velocity"), ".3f") for rd in (3, 5, 8))
+        e = {rd: at_radius(r, rd) or {} for rd in (3, 5, 8)}
+        pos = " | ".join(fmt(e[rd].get("max_rel_dev_hasson_peck_30deg"), ".3f") for rd in (3, 5, 8))
+        vel = " | ".join(fmt(e[rd].get("max_rel_dev_hasson_peck_30deg_by_velocity"), ".3f") for rd in (3, 5, 8))
         w(f"| {r['dx'] * 1e3:g} | {0.002 / r['dx']:.1f} | {pos} | {vel} |")
     w("")
     w("The position-binned deviation at 3 d does not fall from 0.15 to 0.1 mm (0.25 to 0.27): it is the near-field "
       "geometry described above, not resolution. Binned by the crossing velocity, the deviation halves with each "
       "refinement, to 3-4 % at 0.1 mm.\n")
-    w("A finer default: since session 18 the scene's defaults are the yz quarter at 0.2 mm with the 10 d outflow, "
+    w("A finer default: since commit 7dd6c7a (2026-12-18) the scene's defaults are the yz quarter at 0.2 mm with the 10 d outflow, "
       "to 12 ms (the sections \"A finer default\" below: the candidates measured back to back by "
-      "`studies/default_candidates.py`, and their run-to-run scatter by `studies/default_ensemble.py`). The runs of "
+      "`python3 -m studies.default_candidates`, and their run-to-run scatter by `python3 -m studies.default_ensemble`). The runs of "
       "this study were made when the defaults were the full domain at 0.3 mm with the 30 d outflow; every row sets "
       "its domain and outflow.\n")
     for r in res["runs"]:
