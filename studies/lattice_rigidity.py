@@ -1,7 +1,7 @@
 """The particle lattice's shear moduli under pressure against the 3-D drop's frequency
 (docs/model.md, "The lattice is a solid under pressure").
 
-    python3 studies/lattice_rigidity.py [--records DIR] [--reuse-only]
+    python3 -m studies.lattice_rigidity [--records DIR] [--reuse-only | --records-only]
 
 For each (kernel, h/Δx) in KERNELS, the drop of R = 1 mm at R = 10 Δx (the
 `drop-oscillation-3d` scene otherwise) is cut from the cubic lattice as a sphere and started
@@ -9,7 +9,8 @@ with its mode-2 potential flow u = ½εω (2x, −y, −z), so the lattice it os
 sphere's own; its frequency from the damped-cosine fit of the mode-2 moment is set beside the
 lattice's two shear moduli over P (`sphjet._core.lattice_shear_moduli`). About 5 minutes on
 2 cores; each run is saved to --records and reused. Writes docs/reports/validation/lattice-rigidity.json
-and the table between the markers in docs/model.md.
+and the table between the markers in docs/model.md; --records-only rewrites that table from
+lattice-rigidity.json alone.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ import numpy as np
 from sphjet import Simulation, _core
 from sphjet.validation import capillary, exact
 from sphjet.validation.measures import Clock
-from sphjet.validation.report import rewrite_between_markers
+
+from .pages import rewrite_between_markers
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT_JSON = ROOT / "docs" / "reports" / "validation" / "lattice-rigidity.json"
@@ -111,13 +113,18 @@ def render(rows):
     return lines
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--records", default=str(ROOT / "out" / "lattice-rigidity"))
-    ap.add_argument("--reuse-only", action="store_true")
-    a = ap.parse_args()
-    rows = [get_record(k, h, Path(a.records), a.reuse_only) for k, h in KERNELS]
-    OUT_JSON.write_text(json.dumps([{k: v for k, v in r.items() if k != "moment"} for r in rows], indent=1, default=float) + "\n")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--reuse-only", action="store_true")
+    mode.add_argument("--records-only", action="store_true", help="rewrite docs/model.md's table from lattice-rigidity.json alone")
+    a = ap.parse_args(argv)
+    if a.records_only:
+        rows = json.loads(OUT_JSON.read_text())
+    else:
+        rows = [get_record(k, h, Path(a.records), a.reuse_only) for k, h in KERNELS]
+        OUT_JSON.write_text(json.dumps([{k: v for k, v in r.items() if k != "moment"} for r in rows], indent=1, default=float) + "\n")
     try:
         rewrite_between_markers(MODEL_MD, BEGIN, END, render(rows))
     except ValueError as e:

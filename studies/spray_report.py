@@ -1,18 +1,18 @@
 """docs/reports/spray.md: the closed-rim sheets of `closed-rim-jets` against Taylor's rim, and the spray
 of the impinging jets with surface tension.
 
-    python3 studies/spray_report.py [--reuse-only]
+    python3 -m studies.spray_report [--reuse-only | --records-only]
 
 Runs `closed-rim-jets` at each (We, Δx) of MATRIX, `fluid-chain` at each Δx of CHAIN_DX and
-`impinging-jets` with σ at the paper's speeds on each (Δx, domain) of PAPER_RUNGS, through this
-checkout's release binary (target/release/sphjet, else the console script) into
-out/spray-report/<name>, post-processes
-each folder (`sphjet.post.post_process`: summary.json's `closed_sheet` and `spray` sections,
-spray.png, views.png), and renders docs/reports/spray.md with its pictures under docs/reports/spray/. A
-finished run of the same command is reused (delete its folder to rerun); --reuse-only runs
-nothing and reports what is there. The jets' spray (σ = 0 against σ = 0.0728 N/m) is read from
-studies/sigma_study.py's runs in out/jets-report, post-processed here when their spray.png is
-missing.
+`impinging-jets` with σ at the paper's speeds on each (Δx, domain) of PAPER_RUNGS
+(``studies.runner``: a finished run of the same settings is reused) into
+out/spray-report/<name>, post-processes each folder (`sphjet.post.post_process`:
+summary.json's `closed_sheet` and `spray` sections, spray.png, views.png), writes
+docs/reports/spray/results.json and the pictures under docs/reports/spray/, and renders
+docs/reports/spray.md. --reuse-only runs nothing (a run whose folder is gone is taken from
+results.json); --records-only rewrites the page from results.json alone. The jets' spray
+(σ = 0 against σ = 0.0728 N/m) is read from ``studies.sigma_study``'s runs in out/jets-report,
+post-processed here when their spray.png is missing.
 """
 
 from __future__ import annotations
@@ -20,21 +20,25 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import jets_report as jr  # noqa: E402
+from sphjet import Kind
 
-DOCS = ROOT / "docs"
-PICS = DOCS / "spray"
+from . import runner
+from .header import ROOT, measured, report_header
+from .jets_common import RUNS as JETS_RUNS_DIR
+from .jets_common import machine, pinned
+from .pages import write_page
+
+COMMAND = "python3 -m studies.spray_report --records-only"
+PAGE = ROOT / "docs" / "reports" / "spray.md"
+PICS = ROOT / "docs" / "reports" / "spray"
+OUT_JSON = PICS / "results.json"
+#: Where the records without a machine of their own were measured (the page of their commit says so).
+RECORDED_ON = "2 CPUs, x86_64"
 HALF_ANGLE = math.radians(30)
 
 # (We, Δx, t_end, outflow radius): R_j/Δx = 5 and 8 (We = 4), 5 and 6.7 (We = 8) for d = 2 mm;
@@ -107,29 +111,12 @@ def run(out, scene, overrides, reuse_only):
     :func:`measurable`); returns its summary or None."""
     from sphjet.post import post_process
 
-    args = ["sphjet", "run", scene, "--out", str(out)] + [a for k, v in overrides.items() for a in ("--set", f"{k}={v}")]
-    legacy = " ".join(args)
     if scene == "impinging-jets":
-        args, legacy = jr.pinned(args, overrides)
-    cmd_file = out / "command.txt"
-    done = cmd_file.exists() and cmd_file.read_text() in (" ".join(args), legacy) and (out / "summary.json").exists()
-    if not done:
-        if reuse_only:
-            print("not run (--reuse-only):", out.name, flush=True)
-            return None
-        if out.exists():
-            shutil.rmtree(out)
-        exe = ROOT / "target" / "release" / "sphjet"
-        print("$", " ".join(args), flush=True)
-        proc = subprocess.run([str(exe) if exe.exists() else "sphjet", *args[1:]], capture_output=True, text=True)
-        print(proc.stderr.strip()[-2000:], flush=True)
-        if not (out / "summary.json").exists():
-            return None
-        cmd_file.write_text(" ".join(args))
-    summary = json.loads((out / "summary.json").read_text())
-    if measurable(summary) and "spray" not in summary:
+        overrides = pinned(overrides)
+    summary, _ = runner.run_one(scene, out.name, overrides, out.parent, reuse_only=reuse_only)
+    if summary is not None and measurable(summary) and "spray" not in summary:
         post_process(out)
-        summary = json.loads((out / "summary.json").read_text())
+        summary = runner.summary(out)
     return summary
 
 
@@ -143,7 +130,7 @@ def views(out, path, title, weber=None, half_width=None):
 
     plt = _pyplot()
     f = read_last_frame(out)
-    x = np.asarray(f.points)[np.asarray(f.point_data["kind"]).ravel() == 0] * 1e3
+    x = np.asarray(f.points)[np.asarray(f.point_data["kind"]).ravel() == Kind.FLUID] * 1e3
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), constrained_layout=True)
     for ax, j, label in ((axes[0], 2, "z (mm): face-on, the sheet plane"), (axes[1], 1, "y (mm): edge-on, the jets' plane")):
         ax.scatter(x[:, 0], x[:, j], s=0.3, c="tab:blue", linewidths=0)
@@ -392,12 +379,17 @@ def resolution_sentence(rows):
     return " ".join(parts) or "Only one resolution per Weber number has run."
 
 
-def render(records, control, jets, paper, chain, machine):
+def render(res):
+    """docs/reports/spray.md from docs/reports/spray/results.json."""
+    records, control, jets, paper, chain = (res[k] for k in ("closed_rim", "control", "jets", "paper_speeds", "chain"))
+    m = res.get("machine")
+    where = f"{m['cpus']} CPUs, {m['processor'] or m['platform']}" if m else RECORDED_ON
     lines = [
         "# Spray: closed-rim sheets and the jets' drops",
         "",
-        "Generated by `python3 studies/spray_report.py` (issue 17); every figure here is a measurement of",
-        f"the runs it lists, on {machine}. The analysis is `sphjet.analysis.spray` (drops, the sheet's edge,",
+        *report_header(COMMAND, measured=measured(OUT_JSON, where)),
+        "Made by `python3 -m studies.spray_report` (issue 17); every figure here is a measurement of",
+        "the runs it lists. The analysis is `sphjet.analysis.spray` (drops, the sheet's edge,",
         "ligaments, the closed sheet's outline) and runs after every jets run (`summary.json` sections",
         "`spray` and, for a scene with a Weber number, `closed_sheet`; `drops.npy`; `spray.png`).",
         "",
@@ -474,7 +466,7 @@ def render(records, control, jets, paper, chain, machine):
             "- Not separated here: how much of the short first link is the physics of low-Weber water jets and",
             "  how much is the model's (the surface-tension model is validated on sheets 8 Δx and more thick",
             "  (docs/reports/validation.md); a 2-D sheet 4 Δx thick retracts at 0.91 of Taylor–Culick's speed, one 2.5",
-            "  Δx thick at half of it (`capillary.sheet_retraction(4)` and `(2.5)`, this session)). A published",
+            "  Δx thick at half of it (`capillary.sheet_retraction(4)` and `(2.5)`, at commit f01ed3f, 2026-12-18)). A published",
             "  measurement of a water chain at these conditions would settle it; none is in the references.",
             "",
         ]
@@ -483,7 +475,7 @@ def render(records, control, jets, paper, chain, machine):
     lines += ["## The jets' spray with and without surface tension", ""]
     if jets:
         lines += [
-            "The runs of `studies/sigma_study.py` (4.7 m/s, 16 ms; docs/reports/jets.md, \"Surface tension\"),",
+            "The runs of `python3 -m studies.sigma_study` (4.7 m/s, 16 ms; docs/reports/jets.md, \"Surface tension\"),",
             "post-processed with this analysis.",
             "",
             "| run | resolved drops | D32 (mm) | D32/Δx | Dv50 (mm) | ligaments per frame | breakup length (mm) |",
@@ -495,21 +487,34 @@ def render(records, control, jets, paper, chain, machine):
             if s.get("picture_doc"):
                 lines.append(f"![{name}]({s['picture_doc']})")
     else:
-        lines.append("The sigma-study runs are not in out/jets-report: run `python3 studies/sigma_study.py` first.")
+        lines.append("The sigma-study runs are not in out/jets-report: run `python3 -m studies.sigma_study` first.")
     lines.append("")
     return "\n".join(lines)
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs-dir", default=str(ROOT / "out" / "spray-report"))
-    ap.add_argument("--jets-dir", default=str(ROOT / "out" / "jets-report"))
-    ap.add_argument("--reuse-only", action="store_true")
-    a = ap.parse_args()
+    ap.add_argument("--jets-dir", default=str(JETS_RUNS_DIR))
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--reuse-only", action="store_true", help="run nothing: the finished runs, else the stored records")
+    mode.add_argument("--records-only", action="store_true", help="rewrite the page from docs/reports/spray/results.json alone")
+    a = ap.parse_args(argv)
+    if a.records_only:
+        write_page(PAGE, render(json.loads(OUT_JSON.read_text())))
+        print("wrote", PAGE)
+        return
     runs_dir = Path(a.runs_dir)
     runs_dir.mkdir(parents=True, exist_ok=True)
     PICS.mkdir(parents=True, exist_ok=True)
-    # The runs, cheapest first, so that a long session ends with the most of them done.
+    before = json.loads(OUT_JSON.read_text()) if OUT_JSON.exists() else {}
+    kept = {r["name"]: r for k in ("closed_rim", "paper_speeds", "chain") for r in before.get(k, [])}
+
+    def recorded(name, rec, summary):
+        """Under --reuse-only, a run whose folder is gone is its stored record."""
+        return kept.get(name, rec) if a.reuse_only and summary is None else rec
+
+    # The runs, cheapest first, so that an interrupted study leaves the most of them done.
     if not a.reuse_only:
         for we, dx, t_end, outflow in sorted(MATRIX, key=lambda m: -m[1]):
             if dx == max(m[1] for m in MATRIX):
@@ -531,7 +536,7 @@ def main():
             )
             views(runs_dir / name, PICS / f"{name}.png", f"closed-rim-jets, We = {we:g}, R_j/Δx = {0.001 / dx:.3g}, t = {s['time'] * 1e3:.0f} ms", we)
             rec["picture"] = f"spray/{name}.png"
-        records.append(rec)
+        records.append(recorded(name, rec, s))
     control = None
     scene = runs_dir / "control-sigma0.toml"
     text = (ROOT / "cases" / "closed-rim-jets.toml").read_text()
@@ -541,6 +546,8 @@ def main():
     if s and s.get("status") == "completed":
         views(runs_dir / "control_sigma0", PICS / "control_sigma0.png", f"the same jets without surface tension, t = {s['time'] * 1e3:.0f} ms", 4.0)
         control = {"wall_seconds": s["wall_seconds"], "picture": "spray/control_sigma0.png"}
+    elif s is None and a.reuse_only:
+        control = before.get("control")
     paper = []
     for v in PAPER_SPEEDS:
         for dx, sym in PAPER_RUNGS:
@@ -555,7 +562,7 @@ def main():
                 if (runs_dir / name / "spray.png").exists():
                     shutil.copy(runs_dir / name / "spray.png", PICS / f"{name}.png")
                     rec["picture"] = f"spray/{name}.png"
-            paper.append(rec)
+            paper.append(recorded(name, rec, s))
     chain = []
     for dx in CHAIN_DX:
         name = f"chain_dx{dx * 1e3:.3g}mm"
@@ -566,11 +573,12 @@ def main():
             rec["beyond"] = views(runs_dir / name, PICS / f"{name}.png", f"fluid-chain, R_j/Δx = {0.0025 / dx:.3g}, t = {s['time'] * 1e3:.0f} ms",
                                   half_width=CHAIN_VIEW_HALF_WIDTH)
             rec["picture"] = f"spray/{name}.png"
-        chain.append(rec)
+        chain.append(recorded(name, rec, s))
     jets = []
     for name in JETS_RUNS:
         out = Path(a.jets_dir) / name
         if not (out / "summary.json").exists():
+            jets += [e for e in before.get("jets", []) if a.reuse_only and e[0] == name]
             continue
         summary = json.loads((out / "summary.json").read_text())
         if "ligaments" not in summary.get("spray", {}) and not a.reuse_only:
@@ -584,12 +592,10 @@ def main():
             shutil.copy(out / "spray.png", PICS / f"{name}.png")
             sp["picture_doc"] = f"spray/{name}.png"
         jets.append((name, sp))
-    machine = f"{os.cpu_count()} CPUs, {platform.processor() or platform.machine()}"
-    (DOCS / "spray.md").write_text(render(records, control, jets, paper, chain, machine))
-    (PICS / "results.json").write_text(
-        json.dumps({"closed_rim": records, "control": control, "chain": chain, "jets": jets, "paper_speeds": paper}, indent=1, default=float)
-    )
-    print("wrote", DOCS / "spray.md")
+    res = {"closed_rim": records, "control": control, "chain": chain, "jets": jets, "paper_speeds": paper, "machine": machine()}
+    OUT_JSON.write_text(json.dumps(res, indent=1, default=float))
+    write_page(PAGE, render(json.loads(OUT_JSON.read_text())))
+    print("wrote", PAGE)
 
 
 if __name__ == "__main__":

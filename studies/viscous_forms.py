@@ -2,14 +2,14 @@
 rung of every capillary validation case, side by side (docs/model.md, "The viscous operator on
 the capillary cases").
 
-    python3 studies/viscous_forms.py [--records DIR] [--reuse-only]
+    python3 -m studies.viscous_forms [--records DIR] [--reuse-only | --records-only]
 
 Each (case, operator) record is looked up in --records (``CASE-FORM.json``, the case runner's
 record), else taken from the full validation run in docs/reports/validation/results.json when the case's
 own scene uses that operator; a record run with another kernel or h/Δx than the scene's is
 stale and not used. Else the case is run (about 25 minutes for all fourteen on 2 cores) and saved
 to --records. Writes docs/reports/validation/viscous-forms.json and rewrites the table between the
-markers in docs/model.md. The drops' measures are refitted from each record's mode-2 series
+markers in docs/model.md (--records-only: from viscous-forms.json alone). The drops' measures are refitted from each record's mode-2 series
 (``capillary.drop_fit``), so records from before the exact-mode reference read the same way.
 """
 
@@ -24,7 +24,8 @@ from pathlib import Path
 
 from sphjet import Simulation
 from sphjet.validation import capillary
-from sphjet.validation.report import rewrite_between_markers
+
+from .pages import rewrite_between_markers
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT_JSON = ROOT / "docs" / "reports" / "validation" / "viscous-forms.json"
@@ -152,18 +153,23 @@ def render(res):
     return lines
 
 
-def main():
-    ap = argparse.ArgumentParser()
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--records", default=str(ROOT / "out" / "viscous-forms"))
-    ap.add_argument("--reuse-only", action="store_true")
-    a = ap.parse_args()
-    full_run = json.loads((ROOT / "docs" / "reports" / "validation" / "results.json").read_text())
-    res = {}
-    for case, (_, _, _, scene) in CASES.items():
-        res[case] = {form: measures(case, get_record(case, form, Path(a.records), full_run, a.reuse_only)) for form in FORMS}
-        res[case]["scene_form"] = scene_form(scene)
-        res[case]["kernel"] = scene_kernel(scene)
-    OUT_JSON.write_text(json.dumps(res, indent=1, default=float) + "\n")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--reuse-only", action="store_true")
+    mode.add_argument("--records-only", action="store_true", help="rewrite docs/model.md's table from viscous-forms.json alone")
+    a = ap.parse_args(argv)
+    if a.records_only:
+        res = json.loads(OUT_JSON.read_text())
+    else:
+        full_run = json.loads((ROOT / "docs" / "reports" / "validation" / "results.json").read_text())
+        res = {}
+        for case, (_, _, _, scene) in CASES.items():
+            res[case] = {form: measures(case, get_record(case, form, Path(a.records), full_run, a.reuse_only)) for form in FORMS}
+            res[case]["scene_form"] = scene_form(scene)
+            res[case]["kernel"] = scene_kernel(scene)
+        OUT_JSON.write_text(json.dumps(res, indent=1, default=float) + "\n")
     try:
         rewrite_between_markers(MODEL_MD, BEGIN, END, render(res))
     except ValueError as e:
