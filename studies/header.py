@@ -94,4 +94,5 @@ def measured(path: str | Path, where: str) -> str:
     """The ``measured=`` text of :func:`report_header` for figures read from the record
     ``path``: the commit that last changed it, its date, and ``where`` (the machine the record
     names)."""
-    return f"commit {last_change(path)}, {where}"
+    when = last_change(path)
+    return f"{'the working tree (its records not committed yet)' if when == 'uncommitted' else 'commit ' + when}, {where}"

@@ -1,7 +1,7 @@
-"""Validation (physics.md §6; issue 3): speed against error on analytic and experimental
-cases, and stability on hard cases.
+"""Validation (issue 3): speed against error on analytic and experimental cases, and
+stability on hard cases.
 
-    sphjet validate [CASE...] [--quick] [--stability] [--out DIR] [--docs DIR]
+    sphjet validate [CASE...] [--quick] [--stability] [--out DIR] [--strict]
                     [--update | --report-only]
 
 Modules, bottom up (each imports only modules listed before it; tests/test_imports.py checks):
@@ -10,9 +10,14 @@ Modules, bottom up (each imports only modules listed before it; tests/test_impor
 - ``measures``: machine, wall clock, settings, records, error norms, convergence order, disorder;
 - ``references``: the experimental data shipped in ``data/`` (read with importlib.resources);
 - ``results``: the run folder's JSON files and the console table;
+- ``capillary``: the surface-tension cases (Laplace, drops, Rayleigh-Plateau, sheet retraction);
 - ``cases``: the accuracy cases and their registry ``CASES`` (name → ``Case``);
 - ``stability``: the stability matrix; ``claims``: the seed paper's two claims;
-- ``plots``: the figures; ``report``: docs/reports/validation.md; ``cli``: ``main``.
+- ``parallel``: the rungs as Dask tasks (``--workers``, ``--scheduler``);
+- ``plots``: the figures; ``report``: the run's report.md; ``cli``: ``main``.
+
+The repository's page docs/reports/validation.md is not written here: its writer is
+studies/validation_page.py (``python3 -m studies.validation_page``), outside the package.
 
 A ladder of at least three resolutions (ratio 2) gives the observed convergence order, the
 least-squares slope of −log(error) against log(resolution); ``--quick`` runs the two coarsest

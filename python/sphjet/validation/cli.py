@@ -1,7 +1,8 @@
 """``sphjet validate`` (and ``python -m sphjet.validation``): argument parsing, the full or
-partial run, ``--update`` (rerun some cases into a previous full run) and ``--report-only``.
-Results go under ``--out``; docs/reports/validation.md is written only into an explicit ``--docs DIR``
-(the repository's scripts/validation_report.sh passes its docs/)."""
+partial run, ``--update`` (rerun some cases into a previous full run) and ``--report-only``
+(rewrite report.md from the run in --out). Everything goes under ``--out``: results.json and
+the other records, the figures, report.md. The repository's page docs/reports/validation.md is
+written by ``python3 -m studies.validation_page`` in a checkout."""
 
 from __future__ import annotations
 
@@ -20,12 +21,19 @@ from .results import load_run, print_table, write_json
 from .stability import STABILITY_SCENES, run_stability
 
 
+#: Where the repository's page went (the removed --docs option says so).
+DOCS_MOVED = (
+    "every run writes report.md into --out; the repository's docs/reports/validation.md is written from a checkout by "
+    "`python3 -m studies.validation_page` (or `--report-only` from its stored run)"
+)
+
+
 def _log(s):
     print(s, flush=True)
 
 
-def _write_docs(args, out, run) -> None:
-    path = write_report(Path(args.docs), out, run["records"], run["summary"]["cases"], run["stability"], run["claims"], run["summary"]["info"])
+def _write_report(out, summary) -> None:
+    path = write_report(out, summary["cases"], summary.get("plots", {}), summary["info"])
     _log(f"sphjet validate: wrote {path}")
 
 
@@ -89,18 +97,17 @@ def update(args) -> int:
     run["records"], run["summary"] = records, {"info": info, "cases": summaries, "plots": plots}
     write_json(out / "summary.json", run["summary"])
     print_table(records, summaries)
-    if args.docs:
-        _write_docs(args, out, run)
+    _write_report(out, run["summary"])
     return _status(args, {name: summaries[name] for name in cases if name in summaries})
 
 
 def report_only(args) -> int:
-    """Write --docs from the run already in --out; nothing is rerun."""
+    """Rewrite report.md from the run already in --out; nothing is rerun."""
     out = Path(args.out)
     run = _previous_run(out, "--report-only", "a run")
     if run is None:
         return 2
-    _write_docs(args, out, run)
+    _write_report(out, run["summary"])
     return 0
 
 
@@ -133,15 +140,17 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="sphjet validate",
         description="Speed against error on analytic and experimental cases; stability on hard cases.",
-        epilog="Exit status: 0 when every run finished (a bound that is not met is reported as 'NOT met' and is "
-        "still 0, since some bounds are known not to be met; see docs/reports/validation.md); 1 with --strict when a case "
+        epilog="Writes under --out: results.json (one record per run), summary.json, the figures (PNG) and report.md "
+        "(one row per case: its measure, the error at the finest resolution, the bound, the verdict, the figures). "
+        "Exit status: 0 when every run finished (a bound that is not met is reported as 'NOT met' and is "
+        "still 0, since some bounds are known not to be met); 1 with --strict when a case "
         "misses its bound at its finest resolution; 2 for a usage error.",
     )
     ap.add_argument("cases", nargs="*", metavar="CASE", help=f"cases to run (default: all): {', '.join(CASES)}")
     ap.add_argument("--quick", action="store_true", help="the two coarsest resolutions of each ladder")
     ap.add_argument("--stability", action="store_true", help="run the stability matrix and the two paper claims (part of the full run)")
     ap.add_argument("--out", default="out/validation", help="output folder (default out/validation)")
-    ap.add_argument("--docs", metavar="DIR", default=None, help="also write DIR/validation.md and its figures in DIR/validation/ (default: write nothing outside --out)")
+    ap.add_argument("--docs", metavar="DIR", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--workers", type=int, default=None, metavar="N", help="run the rungs as Dask tasks on a local cluster of N worker processes (errors unchanged; wall times are of runs sharing the machine)")
     ap.add_argument("--scheduler", metavar="ADDRESS", default=None, help="run the rungs as Dask tasks on the existing scheduler at ADDRESS (tcp://HOST:PORT)")
     ap.add_argument("--strict", action="store_true", help="exit with status 1 when a case misses its bound at its finest resolution")
@@ -152,7 +161,7 @@ def parser() -> argparse.ArgumentParser:
         help="rerun only the named CASEs (or stability:SCENE) and merge them into the previous full run in --out (its other "
         "cases, stability and claims are kept)",
     )
-    mode.add_argument("--report-only", action="store_true", help="run nothing: write --docs from the results already in --out")
+    mode.add_argument("--report-only", action="store_true", help="run nothing: rewrite report.md from the results already in --out")
     return ap
 
 
@@ -161,8 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers is not None and (args.workers < 1 or args.scheduler is not None):
         print("sphjet validate --workers: expected a whole number >= 1, and not with --scheduler (its cluster has its own workers)", file=sys.stderr)
         return 2
-    if args.report_only and not args.docs:
-        print("sphjet validate --report-only: needs --docs DIR (where validation.md goes)", file=sys.stderr)
+    if args.docs is not None:
+        print(f"sphjet validate --docs: removed; {DOCS_MOVED}", file=sys.stderr)
         return 2
     if args.update:
         return update(args)
@@ -206,8 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     if records:
         print_table(records, summaries)
     _log(f"sphjet validate: wrote {out / 'results.json'} ({len(records)} runs) in {info['total_wall_seconds']:.0f} s")
-    if args.docs:
-        _write_docs(args, out, {"records": records, "summary": summary, "stability": stability, "claims": claims})
+    _write_report(out, summary)
     return _status(args, summaries)
 
 
