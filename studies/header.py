@@ -68,9 +68,12 @@ def report_header(command: str, *, measured: str | None = None) -> list[str]:
 
 def last_change(path: str | Path) -> str:
     """``HASH, DATE`` of the last commit that changed the content of ``path`` (a record): a
-    pure move or rename does not count. ``uncommitted`` when the file differs from HEAD or git
-    does not know it."""
-    rel = str(Path(path).resolve().relative_to(ROOT))
+    pure move or rename does not count. ``uncommitted`` when the file differs from HEAD, lies
+    outside this checkout or git does not know it."""
+    try:
+        rel = str(Path(path).resolve().relative_to(ROOT))
+    except ValueError:  # not in this checkout
+        return "uncommitted"
     try:
         if subprocess.run(["git", "diff", "--quiet", "HEAD", "--", rel], cwd=ROOT, capture_output=True).returncode != 0:
             return "uncommitted"

@@ -31,7 +31,9 @@ SECTIONS = [
 def page() -> str:
     res = json.loads(jets_report.OUT_JSON.read_text())
     lines = ["# Impinging jets: the seed paper reproduced", ""]
-    lines += report_header(COMMAND, measured=f"the commit each part names (the last change of its record in {JETS.relative_to(ROOT)}/), on {where(res)}")
+    records = [jets_report.OUT_JSON] + [path for path, _ in SECTIONS if path.exists()]
+    dates = "; ".join(f"{p.name} at {last_change(p)}" for p in records)
+    lines += report_header(COMMAND, measured=f"the last commit of each record in {JETS.relative_to(ROOT)}/ ({dates}), on {where(res)}")
     lines += jets_report.render(res, last_change(jets_report.OUT_JSON))
     for path, render in SECTIONS:
         if path.exists():

@@ -520,10 +520,12 @@ def _k_pairs(recs):
     return _table(["row", "other factors", "K = 10", "K = 100", "Δt(100)/Δt(10)", "wall(100)/wall(10)", "max |ρ/ρ0−1| (10 / 100)"], rows)
 
 
-def write_report(docs, out, records, summaries, stability, claims, info, command=REPORT_ONLY):
+def write_report(docs, out, records, summaries, stability, claims, info, command=REPORT_ONLY, dated_by=None):
     """DOCS/validation.md, its figures (the PNGs of ``out``) and the run's JSON, slimmed of the
     per-particle fields, in DOCS/validation/: enough to rewrite the page with ``--report-only``.
-    ``command`` is the one the page names as its generator. Returns the page's path."""
+    ``command`` is the one the page names as its generator; the figures are dated by the last
+    commit of the record ``dated_by`` (default: the results.json written here). Returns the
+    page's path."""
     docs = Path(docs)
     fig_dir = docs / "validation"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -541,7 +543,7 @@ def write_report(docs, out, records, summaries, stability, claims, info, command
     L = []
     L.append("# Validation: speed against error, and stability on hard cases")
     L.append("")
-    L += report_header(command, measured=measured(fig_dir / "results.json", f"{m['cpu']}, {m['cores']} cores, {m['threads']} threads"))
+    L += report_header(command, measured=measured(dated_by or fig_dir / "results.json", f"{m['cpu']}, {m['cores']} cores, {m['threads']} threads"))
     L.append(
         "Regenerate everything on this page (tables, figures, `docs/reports/validation/*.json`) from the repository root with one "
         f"command, a full run (`sphjet validate --out out/validation`, then this page from it):\n\n```sh\n{FULL_COMMAND}\n```\n"

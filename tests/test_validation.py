@@ -2,14 +2,12 @@
 error held under a bound that a broken term would exceed. Each bound states the quick run's
 measured value (2-core machine, engine as of this test) and what it is there to catch; the
 full ladder and the issue's own bounds at the finest resolution are in docs/reports/validation.md.
-Also: the report writer on the quick results and on the full run stored in docs/reports/validation/,
-and the packaged reference data."""
+Also: the run's report.md, the options that write nothing, and the packaged reference data. (The
+repository's page writer is studies/validation_page.py, tested in studies/tests.)"""
 
 import json
-import re
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,7 +15,6 @@ import pytest
 from sphjet import validation
 from sphjet.validation import cli, exact, references
 
-ROOT = Path(__file__).resolve().parent.parent
 
 REQUIRED = {
     "case", "resolution", "n_particles", "n_steps", "wall_seconds", "particle_steps_per_second",
@@ -28,11 +25,10 @@ REQUIRED = {
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("validate")
-    docs = tmp_path_factory.mktemp("docs")
-    assert validation.main(["--quick", "--out", str(out), "--docs", str(docs)]) == 0
+    assert validation.main(["--quick", "--out", str(out)]) == 0
     records = json.loads((out / "results.json").read_text())
     summary = json.loads((out / "summary.json").read_text())
-    return out, records, summary, docs
+    return out, records, summary
 
 
 def finer(records, case):
@@ -43,7 +39,7 @@ def finer(records, case):
 
 
 def test_quick_run_writes_records_plots_and_orders(quick):
-    out, records, summary, _ = quick
+    out, records, summary = quick
     assert {r["case"] for r in records} == set(validation.CASES)
     for r in records:
         assert REQUIRED <= set(r), REQUIRED - set(r)
@@ -59,41 +55,28 @@ def test_quick_run_writes_records_plots_and_orders(quick):
         assert len(case.ladder) >= 3 and all(b / a >= 1.5 for a, b in zip(case.ladder, case.ladder[1:])), name
 
 
-def headings(text):
-    return [line for line in text.splitlines() if line.startswith("#")]
+def test_report_of_the_quick_run(quick):
+    out, records, summary = quick
+    lines = (out / "report.md").read_text().splitlines()
+    # One row per case, in registry order: its measure, finest resolution, error, bound, verdict, figures.
+    rows = [ln for ln in lines if ln.startswith("| ") and not ln.startswith("| case ")]
+    assert [r.split(" | ")[0][2:] for r in rows] == list(validation.CASES)
+    for row, (name, s) in zip(rows, summary["cases"].items()):
+        cells = row.strip("| ").split(" | ")
+        assert cells[2] == str(s["resolutions"][-1]) and cells[3] == f"{s['finest_error']:.3g}" and cells[4] == f"≤ {s['bound']:g}"
+        assert cells[5] == ("met" if s["bound_met_at_finest"] else "NOT met")
+        assert f"{name}-speed-error.png" in cells[6] and all((out / f).exists() for f in cells[6].split(", "))
+    # --report-only rewrites the same report from the stored run.
+    text = (out / "report.md").read_text()
+    (out / "report.md").unlink()
+    assert validation.main(["--report-only", "--out", str(out)]) == 0
+    assert (out / "report.md").read_text() == text
 
 
-def test_report_from_the_quick_run(quick):
-    out, records, summary, docs = quick
-    page = (docs / "validation.md").read_text()
-    # One section per case, in registry order, after the summary; no stability or claims (not run).
-    assert headings(page) == ["# Validation: speed against error, and stability on hard cases", "## Summary"] + [
-        f"## {name}" for name in validation.CASES
-    ] + ["## Engine findings"]
-    for name in validation.CASES:
-        assert f"| {name} |" in page
-    # Every figure the page shows was copied next to it, and its results are stored there.
-    figures = re.findall(r"\]\((validation/[^)]+\.png)\)", page)
-    assert figures and all((docs / f).stat().st_size > 0 for f in figures)
-    stored = json.loads((docs / "validation" / "results.json").read_text())
-    assert [r["error"] for r in stored] == [r["error"] for r in records]
-    assert "field" not in stored[0]
-    # The numbers of the text come from the run: the finest Poiseuille error, as a percentage.
-    fin = max((r for r in records if r["case"] == "poiseuille"), key=lambda r: r["resolution"])
-    assert f"{100 * fin['error']:.2f} %" in page
-
-
-def test_report_only_rewrites_the_stored_full_run_as_committed(tmp_path):
-    # docs/reports/validation/ keeps the full run's results; the writer must turn them into the
-    # committed page exactly (the page is regenerated whenever the writer changes).
-    assert validation.main(["--report-only", "--out", str(ROOT / "docs" / "reports" / "validation"), "--docs", str(tmp_path)]) == 0
-    assert (tmp_path / "validation.md").read_text() == (ROOT / "docs" / "reports" / "validation.md").read_text()
-
-
-def test_report_only_needs_docs_and_a_run(tmp_path, capsys):
-    assert validation.main(["--report-only", "--out", str(tmp_path)]) == 2
-    assert "needs --docs DIR" in capsys.readouterr().err
+def test_report_only_needs_a_run_and_docs_is_gone(tmp_path, capsys):
     assert validation.main(["--report-only", "--out", str(tmp_path), "--docs", str(tmp_path / "docs")]) == 2
+    assert "studies.validation_page" in capsys.readouterr().err
+    assert validation.main(["--report-only", "--out", str(tmp_path)]) == 2
     assert "results.json" in capsys.readouterr().err
     assert not (tmp_path / "docs").exists()
     assert validation.main(["hydrostatic", "--update", "--out", str(tmp_path)]) == 2

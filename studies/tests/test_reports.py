@@ -1,34 +1,16 @@
-"""The report generators studies/spray_report.py and studies/viscous_forms.py: the pieces that
-decide what the reports say (which runs are measured, exponents, the chain's verdicts, the
-viscous operators' table cells), on synthetic records. Loaded from their files, so the
-installed package is the one imported."""
-
-import importlib.util
-import sys
-from pathlib import Path
+"""The report generators: the pieces that decide what the reports say (which runs are
+measured, exponents, the chain's verdicts, the viscous operators' table cells, the ensembles'
+verdicts and the reuse of their members), on synthetic records. Run from the repository root
+with `python3 -m pytest -q studies/tests`."""
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "spray_report.py"
-
-
-def load_script(path, name):
-    """A script of scripts/ as a module, from its file. The scripts put scripts/ on sys.path to
-    import each other; that is undone, since worker processes that later tests spawn inherit
-    this process's sys.path."""
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    saved = list(sys.path)
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        sys.path[:] = saved
-    return module
+from studies import default_ensemble, spray_report, viscous_forms
 
 
 @pytest.fixture(scope="module")
 def report():
-    return load_script(SCRIPT, "spray_report_under_test")
+    return spray_report
 
 
 def test_a_late_failure_is_measured_and_an_early_one_is_not(report):
@@ -67,12 +49,9 @@ def test_chain_section_reports_lengths_over_d_and_says_when_the_link_does_not_cl
 
 
 # studies/viscous_forms.py: the table of the two viscous operators (docs/model.md).
-FORMS_SCRIPT = SCRIPT.parent / "viscous_forms.py"
-
-
 @pytest.fixture(scope="module")
 def forms():
-    return load_script(FORMS_SCRIPT, "viscous_forms_under_test")
+    return viscous_forms
 
 
 def test_viscous_forms_cells_say_how_each_run_ended(forms):
@@ -109,7 +88,7 @@ def test_viscous_forms_skips_a_record_of_another_kernel(forms):
 
 
 def test_rewrite_between_markers_keeps_the_rest_and_refuses_a_page_without_them(tmp_path):
-    from sphjet.validation.report import rewrite_between_markers
+    from studies.pages import rewrite_between_markers
 
     page = tmp_path / "page.md"
     page.write_text("head\n<!-- t: begin -->\nold\n<!-- t: end -->\ntail\n")
@@ -125,7 +104,7 @@ def test_rewrite_between_markers_keeps_the_rest_and_refuses_a_page_without_them(
 # studies/default_ensemble.py: the verdicts of the 0.15 mm comparison and the reuse of members.
 @pytest.fixture(scope="module")
 def ensemble():
-    return load_script(SCRIPT.parent / "default_ensemble.py", "default_ensemble_under_test")
+    return default_ensemble
 
 
 def test_welch_interval_is_students_for_equal_ensembles_and_widens_for_unequal_ones(ensemble):
