@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from . import runner
-from .jets_common import JETS, ROOT, fmt, hp_error, machine, stored, window_deviation
+from .jets_common import measured_by, JETS, ROOT, fmt, hp_error, machine, stored, window_deviation
 
 OUT_JSON = JETS / "default_candidates.json"
 #: A fresh run's command wall time, kept in its folder (a reused run keeps its first).
@@ -81,7 +81,7 @@ def render(res, when) -> list[str]:
     L = [
         "## A finer default: candidates",
         "",
-        f"Measured by `python3 -m studies.default_candidates` at commit {when} (raw results in `docs/reports/jets/default_candidates.json`),",
+        measured_by("default_candidates", OUT_JSON, when) + ",",
         f"on {res['machine']['cpus']} CPUs ({res['machine']['processor']}), 2 threads, the candidates back to back on an",
         "otherwise idle machine. Each is `sphjet run impinging-jets` with the overrides listed (4.7 m/s); the",
         "command's wall time includes the post-processing a user waits for. `previous_default` is the scene's",

@@ -32,7 +32,7 @@ import numpy as np
 from sphjet.sweeps.folder import plan
 
 from . import runner
-from .jets_common import JETS, PRE_ISSUE_20, ROOT, at_radius, fmt, hp_error, window_deviation
+from .jets_common import measured_by, JETS, PRE_ISSUE_20, ROOT, at_radius, fmt, hp_error, window_deviation
 
 OUT_JSON = JETS / "default_ensemble.json"
 TARGET = 0.14
@@ -145,7 +145,7 @@ def render(res, when) -> list[str]:
     L = [
         "## A finer default: run-to-run scatter",
         "",
-        f"Measured by `python3 -m studies.default_ensemble` at commit {when} (raw results in `docs/reports/jets/default_ensemble.json`). "
+        measured_by("default_ensemble", OUT_JSON, when) + ". "
         f"Each configuration is run {res['members']} times, its jet speed changed by k·{NUDGE:g} of itself "
         "(k = 0, ±1, ±2): round-off-sized changes that give other realisations of the same unsteady sheet. "
         "All runs at 4.7 m/s, to 16 ms except `default` (the scene's defaults: the yz quarter at 0.2 mm, the "

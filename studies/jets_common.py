@@ -163,3 +163,8 @@ def study_overrides(dx, speed, symmetry="none", **extra) -> dict:
     if symmetry != "none":
         ov["symmetry"] = symmetry
     return {**ov, **extra}
+
+
+def measured_by(study: str, record: Path, when: str) -> str:
+    """The opening words of a study's section: its command, when its record was measured, the record."""
+    return f"Measured by `python3 -m studies.{study}` at commit {when} (raw results in `{record.relative_to(ROOT)}`)"

@@ -22,7 +22,7 @@ import numpy as np
 
 from sphjet.analysis import jets
 
-from .jets_common import D, JETS, PAPER_DX, RUNS, at_radius, fmt, hp_error, machine, run, stored
+from .jets_common import measured_by, D, JETS, PAPER_DX, RUNS, at_radius, fmt, hp_error, machine, run, stored
 
 OUT_JSON = JETS / "results.json"
 
@@ -104,8 +104,8 @@ def render(res, when) -> list[str]:
     ``when`` (a commit and its date)."""
     L = []
     w = L.append
-    w(f"Measured by `python3 -m studies.jets_report` at commit {when} (every number and picture of this part; raw results")
-    w(f"in `docs/reports/jets/results.json`), on {res['machine']['cpus']} CPUs, {res['machine']['platform']};")
+    w(measured_by("jets_report", OUT_JSON, when) + ", every number and picture of this part,")
+    w(f"on {res['machine']['cpus']} CPUs, {res['machine']['platform']};")
     w("every run used all cores. Wall times were measured while other work shared the machine, so read")
     w("them as upper bounds.\n")
     w("Scene: `impinging-jets` (two water jets, d = 2 mm, 60° included angle, ρ0 = 998.2 kg/m³,")

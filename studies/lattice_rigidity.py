@@ -15,7 +15,6 @@ lattice-rigidity.json alone.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -27,7 +26,7 @@ from sphjet import Simulation, _core
 from sphjet.validation import capillary, exact
 from sphjet.validation.measures import Clock
 
-from .pages import rewrite_between_markers
+from .pages import table_study
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT_JSON = ROOT / "docs" / "reports" / "validation" / "lattice-rigidity.json"
@@ -113,23 +112,16 @@ def render(rows):
     return lines
 
 
+def measure(records, reuse_only):
+    """Every (kernel, h/Δx) of KERNELS, run or read from ``records``; writes OUT_JSON."""
+    rows = [get_record(k, h, records, reuse_only) for k, h in KERNELS]
+    OUT_JSON.write_text(json.dumps([{k: v for k, v in r.items() if k != "moment"} for r in rows], indent=1, default=float) + "\n")
+    return rows
+
+
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--records", default=str(ROOT / "out" / "lattice-rigidity"))
-    mode = ap.add_mutually_exclusive_group()
-    mode.add_argument("--reuse-only", action="store_true")
-    mode.add_argument("--records-only", action="store_true", help="rewrite docs/model.md's table from lattice-rigidity.json alone")
-    a = ap.parse_args(argv)
-    if a.records_only:
-        rows = json.loads(OUT_JSON.read_text())
-    else:
-        rows = [get_record(k, h, Path(a.records), a.reuse_only) for k, h in KERNELS]
-        OUT_JSON.write_text(json.dumps([{k: v for k, v in r.items() if k != "moment"} for r in rows], indent=1, default=float) + "\n")
-    try:
-        rewrite_between_markers(MODEL_MD, BEGIN, END, render(rows))
-    except ValueError as e:
-        raise SystemExit(f"lattice_rigidity: {e}")
-    print("\n".join(render(rows)))
+    rows = table_study(argv, name="lattice_rigidity", doc=__doc__, records=ROOT / "out" / "lattice-rigidity", out_json=OUT_JSON,
+                       measure=measure, render=render, page=MODEL_MD, begin=BEGIN, end=END)
     return 0 if all(math.isfinite(r["omega"]) for r in rows) else 1
 
 

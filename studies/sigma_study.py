@@ -17,7 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .jets_common import JETS, RUNS, fmt, machine, measures, run, stored, study_overrides
+from .jets_common import measured_by, JETS, RUNS, fmt, machine, measures, run, stored, study_overrides
 
 OUT_JSON = JETS / "sigma.json"
 T_END = 0.016
@@ -73,7 +73,7 @@ def render(res, when) -> list[str]:
     L = []
     w = L.append
     w("## Surface tension\n")
-    w(f"Measured by `python3 -m studies.sigma_study` at commit {when} (raw results in `docs/reports/jets/sigma.json`). Water jets at {res['speed']} m/s to "
+    w(measured_by("sigma_study", OUT_JSON, when) + f". Water jets at {res['speed']} m/s to "
       f"{res['t_end'] * 1e3:g} ms, without surface tension and with σ = {SIGMA} N/m (`--set sigma={SIGMA}`; docs/model.md, "
       "\"Surface tension\"), at the default Δx = 0.3 mm on the full domain and at the paper's 0.15 mm as the yz quarter with "
       "the 30 d outflow (unfolded into the full flow for every measure). The Weber number on the jet diameter is "

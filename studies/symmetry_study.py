@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 from . import jets_common
-from .jets_common import JETS, RADII_D, ROOT, RUNS, at_radius, fmt, machine, measures, run, stored, study_overrides
+from .jets_common import measured_by, JETS, RADII_D, ROOT, RUNS, at_radius, fmt, machine, measures, run, stored, study_overrides
 
 OUT_JSON = JETS / "symmetry.json"
 PLOT = JETS / "symmetry_speed_error.png"
@@ -204,7 +204,7 @@ def render(res, when) -> list[str]:
     L = []
     w = L.append
     w("## Speed against error: symmetry planes and the outflow radius\n")
-    w(f"Measured by `python3 -m studies.symmetry_study` at commit {when} (raw results in `docs/reports/jets/symmetry.json`). All runs at {res['speed']} m/s "
+    w(measured_by("symmetry_study", OUT_JSON, when) + f". All runs at {res['speed']} m/s "
       f"to {res['t_end'] * 1e3:g} ms, the flux window the last 40 %. `symmetry=z` simulates the half above the jets' plane, "
       "`symmetry=yz` also cuts at the plane between the jets (a quarter); `outflow_radius` removes fluid beyond that radius "
       "(30 d = 60 mm is the paper's, 10 d = 20 mm is the largest probe radius plus 2 d). Differences are against the full "

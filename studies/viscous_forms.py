@@ -15,7 +15,6 @@ markers in docs/model.md (--records-only: from viscous-forms.json alone). The dr
 
 from __future__ import annotations
 
-import argparse
 import functools
 import json
 import math
@@ -25,7 +24,7 @@ from pathlib import Path
 from sphjet import Simulation
 from sphjet.validation import capillary
 
-from .pages import rewrite_between_markers
+from .pages import table_study
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT_JSON = ROOT / "docs" / "reports" / "validation" / "viscous-forms.json"
@@ -153,28 +152,21 @@ def render(res):
     return lines
 
 
+def measure(records, reuse_only):
+    """Every (case, operator), run or read from ``records`` or the stored full run; writes OUT_JSON."""
+    full_run = json.loads((ROOT / "docs" / "reports" / "validation" / "results.json").read_text())
+    res = {}
+    for case, (_, _, _, scene) in CASES.items():
+        res[case] = {form: measures(case, get_record(case, form, records, full_run, reuse_only)) for form in FORMS}
+        res[case]["scene_form"] = scene_form(scene)
+        res[case]["kernel"] = scene_kernel(scene)
+    OUT_JSON.write_text(json.dumps(res, indent=1, default=float) + "\n")
+    return res
+
+
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--records", default=str(ROOT / "out" / "viscous-forms"))
-    mode = ap.add_mutually_exclusive_group()
-    mode.add_argument("--reuse-only", action="store_true")
-    mode.add_argument("--records-only", action="store_true", help="rewrite docs/model.md's table from viscous-forms.json alone")
-    a = ap.parse_args(argv)
-    if a.records_only:
-        res = json.loads(OUT_JSON.read_text())
-    else:
-        full_run = json.loads((ROOT / "docs" / "reports" / "validation" / "results.json").read_text())
-        res = {}
-        for case, (_, _, _, scene) in CASES.items():
-            res[case] = {form: measures(case, get_record(case, form, Path(a.records), full_run, a.reuse_only)) for form in FORMS}
-            res[case]["scene_form"] = scene_form(scene)
-            res[case]["kernel"] = scene_kernel(scene)
-        OUT_JSON.write_text(json.dumps(res, indent=1, default=float) + "\n")
-    try:
-        rewrite_between_markers(MODEL_MD, BEGIN, END, render(res))
-    except ValueError as e:
-        raise SystemExit(f"viscous_forms: {e}")
-    print("\n".join(render(res)))
+    table_study(argv, name="viscous_forms", doc=__doc__, records=ROOT / "out" / "viscous-forms", out_json=OUT_JSON,
+                measure=measure, render=render, page=MODEL_MD, begin=BEGIN, end=END)
 
 
 if __name__ == "__main__":
