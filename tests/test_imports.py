@@ -115,7 +115,7 @@ def test_the_scan_sees_relative_and_absolute_imports():
     assert find_cycle({"a": ["b"], "b": ["c"], "c": ["a"]}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": ["b"], "b": [], "c": ["a"]}) is None
     # A cycle made only by an absolute import is found too.
-    fake = dict(GRAPH, **{"sphjet.validation.exact": ["sphjet.validation.report"]})
+    fake = dict(GRAPH, **{"sphjet.validation.exact": ["sphjet.validation.cases"]})
     assert find_cycle(fake) is not None
 
 
