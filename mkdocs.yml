@@ -18,6 +18,7 @@ nav:
   - Python:
       - Tutorial: python-api.md
       - Reference: python-reference.md
+  - Scenes: scenes.md
   - Scene file: scene-file.md
   - Setup from arrays and meshes: setup.md
   - Gauges: gauges.md
