@@ -8,7 +8,7 @@ use crate::scene::builtin_scenes;
 use crate::{with_sim, AnySimulation};
 use clap::{Parser, Subcommand};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The scene `sphjet run` runs when none is named.
@@ -85,11 +85,13 @@ struct RunArgs {
 }
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-static LAST_OUTPUT: std::sync::Mutex<Option<PathBuf>> = std::sync::Mutex::new(None);
 
-/// The output folder of the last `run` in this process (for post-processing by the caller).
-pub fn last_output_dir() -> Option<PathBuf> {
-    LAST_OUTPUT.lock().ok().and_then(|g| g.clone())
+/// How a command line ended: the exit status and, for `sphjet run`, the run's folder once it
+/// was created or resumed, whatever the outcome (the caller post-processes it).
+#[derive(Debug)]
+pub struct Exit {
+    pub code: i32,
+    pub output_dir: Option<PathBuf>,
 }
 
 /// Parse `KEY=VALUE` pairs.
@@ -103,27 +105,30 @@ pub fn parse_overrides(set: &[String]) -> Result<Vec<(String, String)>> {
         .collect()
 }
 
-/// Run the CLI on `args` (args[0] is the program name); returns the exit status.
-pub fn main(args: Vec<String>) -> i32 {
+/// Run the CLI on `args` (args[0] is the program name): the exit status and the run's folder.
+pub fn main(args: Vec<String>) -> Exit {
     let cli = match Cli::try_parse_from(&args) {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();
-            return code;
+            return Exit { code, output_dir: None };
         }
     };
-    match execute(cli) {
+    let mut output_dir = None;
+    let code = match execute(cli, &mut output_dir) {
         Ok(()) => 0,
         Err(Error::Interrupted) => 130,
         Err(e) => {
             report(format_args!("sphjet: error: {e}"));
             1
         }
-    }
+    };
+    Exit { code, output_dir }
 }
 
-fn execute(cli: Cli) -> Result<()> {
+/// Run the parsed command; `sphjet run` sets `output_dir` once its folder exists.
+fn execute(cli: Cli, output_dir: &mut Option<PathBuf>) -> Result<()> {
     match cli.command {
         Command::Scenes => {
             for (name, desc) in builtin_scenes() {
@@ -167,19 +172,13 @@ fn execute(cli: Cli) -> Result<()> {
                 .map_err(|e| Error::input("--threads", e.to_string()))?;
             let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
             INTERRUPTED.store(false, Ordering::SeqCst);
-            pool.install(|| run(args, threads))
+            pool.install(|| run(args, threads, output_dir))
         }
     }
 }
 
-fn remember_output(dir: &Path) {
-    if let Ok(mut g) = LAST_OUTPUT.lock() {
-        *g = Some(dir.to_path_buf());
-    }
-}
-
 /// `sphjet run`: a new run of a scene into its folder, or `--resume DIR` of an earlier one.
-fn run(args: RunArgs, threads: usize) -> Result<()> {
+fn run(args: RunArgs, threads: usize, output_dir: &mut Option<PathBuf>) -> Result<()> {
     let RunArgs { scene, out, force, t_end, max_steps, set, checkpoint_every, resume, .. } = args;
     if let Some(t) = t_end {
         if !(t.is_finite() && t > 0.0) {
@@ -190,9 +189,6 @@ fn run(args: RunArgs, threads: usize) -> Result<()> {
         Some(n) if n < 0 => return Err(Error::input("--max-steps", format!("expected a step count >= 0, got {n}"))),
         n => n.map(|n| n as u64),
     };
-    if let Ok(mut g) = LAST_OUTPUT.lock() {
-        *g = None;
-    }
     let (mut sim, mut folder) = match resume {
         Some(given) => {
             let (mut sim, folder) = Folder::resume(&given)?;
@@ -219,7 +215,7 @@ fn run(args: RunArgs, threads: usize) -> Result<()> {
                 "sphjet: resuming {} at step {steps}",
                 folder.dir().join(crate::checkpoint::FILE_NAME).display()
             ));
-            remember_output(folder.dir());
+            *output_dir = Some(folder.dir().to_path_buf());
             (sim, folder)
         }
         None => {
@@ -234,7 +230,7 @@ fn run(args: RunArgs, threads: usize) -> Result<()> {
             // folder and replaces no file (not even the scene.toml it may have been read from).
             let sim = AnySimulation::new(scene)?;
             let folder = Folder::create(&dir, sim.scene(), force)?;
-            remember_output(&dir);
+            *output_dir = Some(dir);
             (sim, folder)
         }
     };

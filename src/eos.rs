@@ -1,16 +1,18 @@
 //! Tait equation of state, P = P0 [(ρ/ρ0)^γ − 1], with the reference pressure rule
 //! P0 = K ρ0 v_ref² / γ (physics.md §2; K = 10 in the seed paper, 100 in Monaghan's rule).
 
-/// Tait EOS with resolved constants.
-#[derive(Clone, Copy, Debug)]
+/// Tait EOS with resolved constants (serialized: `rho0`, `gamma`, `p0`, `c0`).
+#[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct Tait {
     pub rho0: f64,
     pub gamma: f64,
     pub p0: f64,
     /// Reference sound speed, c0 = sqrt(γ P0 / ρ0).
     pub c0: f64,
+    #[serde(skip)]
     inv_rho0: f64,
     /// γ == 7 exactly: use integer powers (the common case, and faster than powf).
+    #[serde(skip)]
     gamma7: bool,
 }
 

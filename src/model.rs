@@ -6,9 +6,12 @@ use crate::eos::Tait;
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use crate::scene::{PowerLawMode, Rheology, Scene, Slip};
 use crate::surface_tension::{flat_surface_delta, SurfaceTension};
+use serde::{Serialize, Serializer};
 
-/// How η is obtained for each particle.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How η is obtained for each particle (serialized as `"inviscid"`, `{"constant": η}` or
+/// `{"power_law": {"k", "n", "min", "max"}}`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Viscosity {
     /// No viscous term.
     Inviscid,
@@ -18,18 +21,19 @@ pub enum Viscosity {
     PowerLaw { k: f64, n: f64, min: f64, max: f64 },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ArtificialViscosity {
     pub alpha: f64,
     pub beta: f64,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ArtificialStress {
     pub lambda1: f64,
     pub lambda2: f64,
     pub exponent: f64,
     /// 1 / W(Δx): the seed paper's Δp is the initial spacing.
+    #[serde(skip)]
     pub inv_w_dx: f64,
 }
 
@@ -37,38 +41,53 @@ pub struct ArtificialStress {
 pub const MAX_SHIFT_DIFFUSION_NUMBER: f64 = 0.1;
 
 /// Particle shifting, resolved: u_s = −scale Σ_j [1 + R (W_ij/W(Δx))⁴] ∇_i W_ij m_j/ρ_j.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Shifting {
     /// A h U (m²/s).
     pub scale: f64,
+    #[serde(skip)]
     pub inv_w_dx: f64,
     /// Free-surface particles shifted in their tangent plane (else not shifted).
     pub tangential_at_surface: bool,
 }
 
-#[derive(Clone, Debug)]
+/// Serialized (`Simulation.parameters`) with the equation of state's constants at the top
+/// level (`rho0`, `gamma`, `p0`, `c0`), `viscosity` as `rheology`, `xsph` as `xsph_epsilon`,
+/// `density_diffusion` as `density_diffusion_delta` and `surface_tension` as σ; a term that is
+/// off is null. Derived constants (1/W(Δx), 1/S) are left out.
+#[derive(Clone, Debug, Serialize)]
 pub struct Model {
     pub dim: usize,
     pub kernel: KernelKind,
     pub dx: f64,
     pub h: f64,
+    #[serde(flatten)]
     pub eos: Tait,
     pub gravity: Vec<f64>,
+    #[serde(rename = "rheology")]
     pub viscosity: Viscosity,
     pub viscous_form: crate::scene::ViscousForm,
     pub artificial_viscosity: Option<ArtificialViscosity>,
     pub artificial_stress: Option<ArtificialStress>,
+    #[serde(rename = "xsph_epsilon")]
     pub xsph: Option<f64>,
     /// δ of the density-diffusion term, when enabled.
+    #[serde(rename = "density_diffusion_delta")]
     pub density_diffusion: Option<f64>,
     pub shifting: Option<Shifting>,
     /// Free-surface tension, when fluid.surface_tension > 0.
+    #[serde(serialize_with = "sigma_of")]
     pub surface_tension: Option<SurfaceTension>,
     pub slip: Slip,
     pub clamp_wall_pressure: bool,
     pub cfl: f64,
     pub force_factor: f64,
     pub viscous_factor: f64,
+}
+
+/// Surface tension serialized as its σ (N/m), null when off.
+fn sigma_of<S: Serializer>(st: &Option<SurfaceTension>, s: S) -> Result<S::Ok, S::Error> {
+    st.map(|t| t.sigma).serialize(s)
 }
 
 impl Model {

@@ -550,39 +550,14 @@ impl PySimulation {
     fn ids(&self, py: Python<'_>) -> Py<PyArray1<u64>> {
         with_sim!(&self.inner, s => s.particles.id.clone().into_pyarray(py).unbind())
     }
-    /// The resolved physical settings.
+    /// The resolved physical settings: the model (`sphjet::model::Model`) through serde, with
+    /// `h_over_dx`, `viscosity` (the largest η, for the viscous Δt limit) and `terms` (the
+    /// active terms' names) added. A term that is off is None.
     #[getter]
-    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        with_sim!(&self.inner, s => {
-            let m = &s.model;
-            d.set_item("dim", m.dim)?;
-            d.set_item("rho0", m.eos.rho0)?;
-            d.set_item("gravity", m.gravity.clone())?;
-            d.set_item("dx", m.dx)?;
-            d.set_item("h", m.h)?;
-            d.set_item("h_over_dx", m.h / m.dx)?;
-            d.set_item("kernel", m.kernel.name())?;
-            d.set_item("c0", m.eos.c0)?;
-            d.set_item("p0", m.eos.p0)?;
-            d.set_item("gamma", m.eos.gamma)?;
-            d.set_item("viscosity", m.eta_max())?;
-            d.set_item("terms", m.active_terms())?;
-            d.set_item("cfl", m.cfl)?;
-            if let Some(st) = m.artificial_stress {
-                d.set_item("artificial_stress", (st.lambda1, st.lambda2, st.exponent))?;
-            }
-            if let Some(av) = m.artificial_viscosity {
-                d.set_item("artificial_viscosity", (av.alpha, av.beta))?;
-            }
-            if let Some(e) = m.xsph {
-                d.set_item("xsph_epsilon", e)?;
-            }
-            if let Some(st) = m.surface_tension {
-                d.set_item("surface_tension", st.sigma)?;
-            }
-        });
-        Ok(d)
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = with_sim!(&self.inner, s => serde_json::to_string(&Parameters::of(&s.model)))
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        py.import("json")?.call_method1("loads", (text,))
     }
     /// The scene (defaults filled in) as TOML.
     #[getter]
@@ -642,6 +617,22 @@ impl PySimulation {
     }
 }
 
+/// What `Simulation.parameters` returns: the model and three values derived from it.
+#[derive(serde::Serialize)]
+struct Parameters<'a> {
+    #[serde(flatten)]
+    model: &'a crate::model::Model,
+    h_over_dx: f64,
+    viscosity: f64,
+    terms: Vec<&'static str>,
+}
+
+impl<'a> Parameters<'a> {
+    fn of(m: &'a crate::model::Model) -> Self {
+        Self { model: m, h_over_dx: m.h / m.dx, viscosity: m.eta_max(), terms: m.active_terms() }
+    }
+}
+
 /// `Diagnostics` as JSON with `mass_balance` flattened into the top level, its `initial`
 /// named `mass_initial` (the keys `Simulation.diagnostics()` has always had).
 fn flat_diagnostics(dg: &crate::Diagnostics) -> serde_json::Value {
@@ -695,16 +686,12 @@ fn lattice_shear_moduli(kernel: &str, h_over_dx: f64, dim: usize) -> PyResult<(f
     Ok((g.c44, g.c_prime))
 }
 
-/// Run the command-line interface on `argv` (argv[0] is the program name); returns the exit status.
+/// Run the command-line interface on `argv` (argv[0] is the program name): (exit status, the
+/// output folder of `sphjet run` once it was created or resumed, else None).
 #[pyfunction]
-fn cli_main(py: Python<'_>, argv: Vec<String>) -> i32 {
-    py.detach(|| crate::cli::main(argv))
-}
-
-/// The output folder of the last `cli_main(["sphjet", "run", ...])` call, if any.
-#[pyfunction]
-fn last_output_dir() -> Option<std::path::PathBuf> {
-    crate::cli::last_output_dir()
+fn cli_main(py: Python<'_>, argv: Vec<String>) -> (i32, Option<std::path::PathBuf>) {
+    let exit = py.detach(|| crate::cli::main(argv));
+    (exit.code, exit.output_dir)
 }
 
 /// The mesh reader behind `[[block]] mesh` and `[[wall]] mesh`: `sphjet.geometry`'s `fill`
@@ -747,11 +734,17 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scene_descriptions, m)?)?;
     m.add_function(wrap_pyfunction!(show_scene, m)?)?;
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;
-    m.add_function(wrap_pyfunction!(last_output_dir, m)?)?;
     m.add_function(wrap_pyfunction!(lattice_shear_moduli, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     // Defined once in Rust; python/sphjet/analysis/jets.py reads them from here.
     m.add("CROSSING_COLUMNS", PyTuple::new(m.py(), crate::io::CROSSING_COLUMNS)?)?;
     m.add("POST_IMPINGEMENT", crate::particles::POST_IMPINGEMENT)?;
+    // The particle kinds' byte values, for the test that `sphjet.Kind` has the engine's.
+    use crate::particles::Kind;
+    let kinds = PyDict::new(m.py());
+    for (name, k) in [("FLUID", Kind::Fluid), ("WALL", Kind::Wall), ("INLET", Kind::Inlet)] {
+        kinds.set_item(name, k as u8)?;
+    }
+    m.add("KINDS", kinds)?;
     Ok(())
 }

@@ -16,7 +16,7 @@ DEFERRED = {
     ("sphjet.plots", "spray_figure"): "scipy and the spray analysis only for a spray figure",
     ("sphjet.analysis.jets", "load_run"): "meshio (through .io) only when a run's frames are read",
     ("sphjet", "sweep"): "dask, distributed and pandas (0.8 s to import) only when a sweep runs",
-    ("sphjet.cli", "_main"): "dask, distributed and pandas only for `sphjet sweep`",
+    ("sphjet.cli", "_python_command"): "the validation suite, and dask, distributed and pandas, only for `sphjet validate` and `sphjet sweep`: `sphjet run` loads neither",
     ("sphjet.validation.cli", "_runs"): "dask and distributed only for `validate --workers/--scheduler`",
     ("sphjet.validation.exact", "_drop_mode_determinant"): "scipy's Bessel functions only when a drop case's exact mode is computed",
 }

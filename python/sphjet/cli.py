@@ -2,7 +2,7 @@
 then, after ``sphjet run``, ``sphjet.post.post_process`` on the run's folder (the jets
 diagnostics for runs with flux probes), as ``Simulation.run(out=...)`` does. ``validate`` and
 ``sweep`` (listed in the Rust CLI's help) are Python: they go to ``sphjet.validation`` and
-``sphjet.sweeps``."""
+``sphjet.sweeps``, imported only for them (``sphjet run`` loads neither)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import signal
 import sys
 
 from . import _core
+from .extras import MissingExtra
 from .post import post_process
-from .validation import main as validate_main
 
 #: The exit status of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT), as the Rust CLI's.
 INTERRUPTED = 130
@@ -25,31 +25,41 @@ def _restore_python_signals() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
-def _main(args: list[str]) -> int:
-    if args[:1] == ["validate"]:
-        return validate_main(args[1:])
+def _python_command(args: list[str]) -> int | None:
+    """``validate`` and ``sweep`` (and their help); None for a command of the Rust runner."""
+    if args[:1] == ["validate"] or args[:2] == ["help", "validate"]:
+        from .validation import main as validate_main
+
+        return validate_main(args[1:] if args[0] == "validate" else ["--help"])
     if args[:1] == ["sweep"] or args[:2] == ["help", "sweep"]:
         from .sweeps.cli import main as sweep_main
 
         return sweep_main(args[1:] if args[0] == "sweep" else ["--help"])
-    if args[:2] == ["help", "validate"]:
-        return validate_main(["--help"])
-    code = _core.cli_main(["sphjet", *args])
+    return None
+
+
+def _main(args: list[str]) -> int:
+    try:
+        code = _python_command(args)
+    except MissingExtra as e:
+        print(f"sphjet: {e}", file=sys.stderr)
+        return 1
+    if code is not None:
+        return code
+    code, out = _core.cli_main(["sphjet", *args])
     _restore_python_signals()
     if code == INTERRUPTED:
         # The run stopped at a step boundary with its checkpoint; it resumes with
         # `sphjet run --resume DIR`, whose completion post-processes the folder.
         return code
-    if args[:1] == ["run"]:
-        out = _core.last_output_dir()
-        if out is not None:
-            try:
-                post_process(out)
-            except KeyboardInterrupt:
-                raise
-            except Exception as e:  # a diagnostic failure must not hide the run's own status
-                print(f"sphjet: jets diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
-                code = code or 1
+    if out is not None:
+        try:
+            post_process(out)
+        except KeyboardInterrupt:
+            raise
+        except Exception as e:  # a diagnostic failure must not hide the run's own status
+            print(f"sphjet: jets diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
+            code = code or 1
     return code
 
 

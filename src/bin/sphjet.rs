@@ -1,4 +1,4 @@
 //! The `sphjet` command-line runner; everything lives in `sphjet::cli`.
 fn main() {
-    std::process::exit(sphjet::cli::main(std::env::args().collect()));
+    std::process::exit(sphjet::cli::main(std::env::args().collect()).code);
 }

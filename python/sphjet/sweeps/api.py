@@ -12,14 +12,20 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 from os import PathLike
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
-from distributed import Client
+from ..atomic import atomic_write
+from ..extras import MissingExtra
+
+try:
+    import pandas as pd
+    import pyarrow  # noqa: F401 (results.parquet)
+    from distributed import Client
+except ImportError as e:
+    raise MissingExtra("sweeps", e.name) from e
 
 from . import engine
 from .folder import same_settings
@@ -29,12 +35,6 @@ from .task import run_job
 #: Columns of the results table before the overrides and the collected values.
 FIRST_COLUMNS = ["name"]
 STATUS_COLUMNS = ["status", "error", "wall_seconds", "skipped", "host"]
-
-
-def _atomic_write(path: Path, write) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def _job(sw: Sweep, run, out: Path, threads: int) -> dict:
@@ -109,8 +109,8 @@ def table(sw: Sweep, results: dict[str, dict]) -> pd.DataFrame:
 
 def write_tables(df: pd.DataFrame, out: Path) -> None:
     """results.csv and results.parquet, each written whole or not at all."""
-    _atomic_write(out / "results.csv", lambda p: df.to_csv(p, index=False))
-    _atomic_write(out / "results.parquet", lambda p: df.to_parquet(p, index=False))
+    atomic_write(out / "results.csv", lambda p: df.to_csv(p, index=False))
+    atomic_write(out / "results.parquet", lambda p: df.to_parquet(p, index=False))
 
 
 def _previous(out: Path, job: dict) -> dict | None:
@@ -152,7 +152,7 @@ def sweep(
     lay = engine.layout(workers, threads_per_run)
     out = Path(out).resolve()
     (out / "summaries").mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "sweep.json", lambda p: p.write_text(json.dumps({"scene": sw.scene, "set": sw.shared, "runs": [{"name": r.name, "overrides": r.overrides} for r in sw.runs], "collect": list(sw.collect)}, indent=1, default=str)))
+    atomic_write(out / "sweep.json", json.dumps({"scene": sw.scene, "set": sw.shared, "runs": [{"name": r.name, "overrides": r.overrides} for r in sw.runs], "collect": list(sw.collect)}, indent=1, default=str))
 
     jobs = {r.name: _job(sw, r, out, lay.threads_per_run) for r in sw.runs}
     results: dict[str, dict] = {}
@@ -168,7 +168,7 @@ def sweep(
     def on_result(name, res):
         results[name] = res
         if res["status"] == "completed":
-            _atomic_write(out / "summaries" / f"{name}.json", lambda p: p.write_text(json.dumps({"job": jobs[name], "result": res}, indent=1)))
+            atomic_write(out / "summaries" / f"{name}.json", json.dumps({"job": jobs[name], "result": res}, indent=1))
         write_tables(table(sw, results), out)
         if res["status"] == "failed":
             log(f"sweep: {name} failed: {res['error']}")

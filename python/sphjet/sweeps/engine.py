@@ -21,9 +21,14 @@ import uuid
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
-import dask
-import distributed
-from distributed import Client, Event, LocalCluster
+from ..extras import MissingExtra
+
+try:
+    import dask
+    import distributed
+    from distributed import Client, Event, LocalCluster
+except ImportError as e:
+    raise MissingExtra("sweeps", e.name) from e
 
 from .spec import SweepError
 
