@@ -57,7 +57,7 @@ def test_state_arrays_have_the_documented_shapes_and_types():
     for name in ("density", "pressure", "mass"):
         arr = getattr(sim, name)
         assert arr.dtype == np.float64 and arr.shape == (n,)
-    assert set(np.unique(sim.kind)) == {0, 1}
+    assert set(np.unique(sim.kind)) == {sphjet.Kind.FLUID, sphjet.Kind.WALL}
     assert sorted(sim.ids.tolist()) == list(range(n))
 
 
@@ -76,6 +76,40 @@ def test_parameters_are_the_resolved_physics():
     assert visc["viscosity"] == 1e-3
 
 
+def test_parameters_hold_every_term_of_the_model_as_the_scene_sets_it():
+    # Simulation.parameters is the model through serde: density diffusion, shifting and the
+    # viscous form are there with the scene's values, and a term that is off is None.
+    sim = sphjet.Simulation.from_scene(
+        "taylor-green-2d",
+        {
+            "dx": 0.1,
+            "terms.density_diffusion.delta": 0.07,
+            "terms.shifting.free_surface": "tangential",
+            "terms.viscous_form": "monaghan-cleary",
+            "terms.xsph.enabled": True,
+        },
+    )
+    p = sim.parameters
+    assert p["density_diffusion_delta"] == 0.07
+    assert p["viscous_form"] == "monaghan-cleary"
+    assert p["shifting"]["tangential_at_surface"] is True
+    # The shift's scale A h U, capped so that D dt/h^2 <= 0.1 at the acoustic time step.
+    assert 0 < p["shifting"]["scale"] <= 0.1 * p["h"] * p["c0"] / p["cfl"] * (1 + 1e-12)
+    assert p["xsph_epsilon"] == 0.3
+    assert p["rheology"] == {"constant": p["viscosity"]} and p["viscosity"] > 0
+    assert {"density_diffusion", "shifting", "monaghan_cleary_form", "xsph"} <= set(p["terms"])
+    assert p["artificial_viscosity"] is None and p["artificial_stress"] is None and p["surface_tension"] is None
+    assert p["slip"] == "no-slip" and p["clamp_wall_pressure"] is True
+    assert (p["cfl"], p["force_factor"], p["viscous_factor"]) == (0.25, 0.25, 0.125)
+    off = sphjet.Simulation.from_scene(
+        "taylor-green-2d", {"dx": 0.1, "terms.density_diffusion.enabled": False, "terms.shifting.enabled": False}
+    ).parameters
+    assert off["density_diffusion_delta"] is None and off["shifting"] is None
+    assert off["viscous_form"] == "morris" and not {"density_diffusion", "shifting"} & set(off["terms"])
+    drop = sphjet.Simulation.from_scene("laplace-2d").parameters
+    assert drop["surface_tension"] == 0.0728 and "surface_tension" in drop["terms"]
+
+
 def test_overrides_change_the_scene():
     coarse = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1})
     fine = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.05})
@@ -84,7 +118,7 @@ def test_overrides_change_the_scene():
     assert wend.parameters["kernel"] == "wendland2"
     assert wend.parameters["h_over_dx"] == pytest.approx(1.5)
     stress = sphjet.Simulation.from_scene("taylor-green-2d", {"dx": 0.1, "terms.artificial_stress.preset": "paper"})
-    assert stress.parameters["artificial_stress"] == (0.01, 0.001, 4.0)
+    assert stress.parameters["artificial_stress"] == {"lambda1": 0.01, "lambda2": 0.001, "exponent": 4.0}
 
 
 def test_from_toml_builds_from_text():
@@ -166,8 +200,8 @@ def test_free_slip_walls_do_not_drag_the_fluid():
     free = sphjet.Simulation.from_scene("couette-2d", {**common, "walls.slip": "free-slip"})
     no_slip.run()
     free.run()
-    u_no_slip = no_slip.velocities[no_slip.kind == 0, 0]
-    u_free = free.velocities[free.kind == 0, 0]
+    u_no_slip = no_slip.velocities[no_slip.kind == sphjet.Kind.FLUID, 0]
+    u_free = free.velocities[free.kind == sphjet.Kind.FLUID, 0]
     assert u_no_slip.max() > 0.3 * 1.25e-5
     assert np.abs(u_free).max() < 1e-3 * 1.25e-5
 
@@ -194,7 +228,7 @@ def tank():
 
 def test_positions_setter_moves_the_fluid_and_refuses_what_it_cannot_be():
     sim = tank()
-    fluid = sim.kind == 0
+    fluid = sim.kind == sphjet.Kind.FLUID
     x, ids = sim.positions, sim.ids
     moved = x.copy()
     moved[fluid, 0] += 0.003
@@ -203,9 +237,9 @@ def test_positions_setter_moves_the_fluid_and_refuses_what_it_cannot_be():
     back = dict(zip(sim.ids.tolist(), sim.positions.tolist()))
     assert all(np.allclose(back[i], p) for i, p in zip(ids.tolist(), moved.tolist()))
     before = sim.positions
-    wall = int(np.flatnonzero(sim.kind == 1)[0])
-    first = int(np.flatnonzero(sim.kind == 0)[0])
-    second = int(np.flatnonzero(sim.kind == 0)[1])
+    wall = int(np.flatnonzero(sim.kind == sphjet.Kind.WALL)[0])
+    first = int(np.flatnonzero(sim.kind == sphjet.Kind.FLUID)[0])
+    second = int(np.flatnonzero(sim.kind == sphjet.Kind.FLUID)[1])
     cases = []
     bad = before.copy(); bad[wall, 0] += 0.001; cases.append((bad, f"row {wall} is a wall particle, which cannot be moved"))
     bad = before.copy(); bad[first] = bad[second]; cases.append((bad, "expected distinct positions"))
@@ -222,7 +256,7 @@ def test_positions_setter_moves_the_fluid_and_refuses_what_it_cannot_be():
 
 def test_pressure_and_density_setters_impose_a_field_through_the_eos():
     sim = tank()
-    fluid = sim.kind == 0
+    fluid = sim.kind == sphjet.Kind.FLUID
     rho0 = sim.parameters["rho0"]
     y = sim.positions[:, 1]
     want = np.where(fluid, 1000.0 * (1 + y), 0.0)
@@ -242,7 +276,7 @@ def test_pressure_and_density_setters_impose_a_field_through_the_eos():
 
 def test_a_state_set_from_numpy_checkpoints_and_restarts_bit_identically(tmp_path):
     sim = tank()
-    fluid = sim.kind == 0
+    fluid = sim.kind == sphjet.Kind.FLUID
     v = sim.velocities
     v[fluid, 0] = 0.01 * np.sin(sim.positions[fluid, 1] * 10)
     sim.velocities = v

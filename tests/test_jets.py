@@ -3,6 +3,7 @@ with known answers, and a short low-resolution run of the scene."""
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -165,7 +166,7 @@ def test_outflow_accounting_balances_exactly():
     assert d["particles_out"] > 100
     assert d["particles_initial"] + d["particles_in"] - d["particles_out"] == d["n_fluid"]
     assert d["mass_initial"] + d["mass_in"] - d["mass_out"] == pytest.approx(d["mass_held"], rel=1e-12)
-    r = np.linalg.norm(sim.positions[sim.kind == 0], axis=1)
+    r = np.linalg.norm(sim.positions[sim.kind == sphjet.Kind.FLUID], axis=1)
     assert r.max() <= 0.012
 
 
@@ -238,6 +239,23 @@ def test_closed_rim_jets_report_their_sheet_against_taylor(run_cli, tmp_path):
     v = math.sqrt(6 * 0.0728 / (998.2 * 0.001))
     assert all(n["speed"] == pytest.approx(v, rel=1e-12) for n in summary["nozzles"])
     assert "error" not in summary["spray"] and (out / "spray.png").exists()
+
+
+def test_post_processing_reads_each_frame_once(tmp_path, monkeypatch):
+    # The sheet, the spray, the closed sheet (a scene with a Weber number), the views and the
+    # animation all take the frames read once by sphjet.post.
+    import meshio
+
+    reads = []
+    real = meshio.read
+    monkeypatch.setattr(meshio, "read", lambda path, *a, **k: reads.append(Path(path).name) or real(path, *a, **k))
+    sim = sphjet.Simulation.from_scene("closed-rim-jets", {"dx": 0.0004, "weber": 6})
+    sim.run(t_end=0.006, out=tmp_path / "rim")
+    summary = json.loads((tmp_path / "rim" / "summary.json").read_text())
+    assert {"jets", "spray", "closed_sheet"} <= set(summary) and (tmp_path / "rim" / "views.gif").exists()
+    frames = sorted(p.name for p in (tmp_path / "rim" / "frames").iterdir())
+    assert len(frames) == summary["frames"] > 2
+    assert sorted(reads) == frames
 
 
 def test_unequal_jets_sheet_follows_momentum_balance(run_cli, tmp_path):

@@ -86,14 +86,14 @@ def test_fluid_and_walls_from_meshes_in_a_scene_file(tmp_path):
     write_stl(tmp_path / "tank.stl", *cube((-0.02,) * 3, (0.02,) * 3))
     (tmp_path / "scene.toml").write_text(MESH_SCENE.format(dx=dx))
     sim = sphjet.Simulation.from_scene(tmp_path / "scene.toml")
-    fluid = sim.kind == 0
+    fluid = sim.kind == sphjet.Kind.FLUID
     x = sim.positions
     # The fluid fills the sphere on the lattice domain.min + (i + 1/2) dx.
     assert abs(fluid.sum() / (4 / 3 * np.pi * 0.012**3 / dx**3) - 1) < 0.03
     np.testing.assert_allclose(((x[fluid] + 0.03) / dx - 0.5) % 1.0, 0.0, atol=1e-9)
     # Walls: every lattice point outside the cube within walls.layers spacings of it.
     # (h/dx = 1.3: 3 layers, the kernel support rounded up.)
-    walls = x[sim.kind == 1]
+    walls = x[sim.kind == sphjet.Kind.WALL]
     axis = -0.03 + (np.arange(30) + 0.5) * dx
     grid = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
     gap = np.linalg.norm(np.maximum(np.abs(grid) - 0.02, 0.0), axis=1)
@@ -106,8 +106,8 @@ def test_fluid_and_walls_from_meshes_in_a_scene_file(tmp_path):
     # particle reaches the first layer of wall particles, dx/2 behind the face at 20 mm (the
     # impact may push the fluid a fraction of dx past the face).
     sim.run(t_end=0.08)
-    assert (sim.kind == 0).sum() == fluid.sum()
-    xf = sim.positions[sim.kind == 0]
+    assert (sim.kind == sphjet.Kind.FLUID).sum() == fluid.sum()
+    xf = sim.positions[sim.kind == sphjet.Kind.FLUID]
     assert np.abs(xf).max() < 0.02 + 0.5 * dx
     assert xf[:, 2].min() < -0.016 and np.ptp(xf[:, 0]) > 0.024
 

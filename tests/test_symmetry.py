@@ -72,7 +72,7 @@ def test_frames_hold_the_part_and_read_back_unfolded(jets_full_and_quarter):
     raw = [m for _, m in read_frames(out, unfold=False)][-1]
     full = [m for _, m in read_frames(out)][-1]
     assert len(full.points) == 4 * len(raw.points)
-    fluid = np.asarray(raw.point_data["kind"]).ravel() == 0
+    fluid = np.asarray(raw.point_data["kind"]).ravel() == sphjet.Kind.FLUID
     assert np.all(raw.points[fluid, 1] > 0) and np.all(raw.points[fluid, 2] > 0)
     ref = [m for _, m in read_frames(jets_full_and_quarter["none"])][-1]
     assert len(full.points) == len(ref.points)

@@ -1,6 +1,9 @@
 """sphjet: weakly compressible SPH for free-surface liquid flow and impinging liquid jets.
 
-The engine is Rust (``sphjet._core``); this package adds case set-up helpers and I/O.
+The engine is Rust (``sphjet._core``); this package adds case set-up helpers and I/O. Beside
+``Simulation``: ``Kind`` (the particle kinds of ``Simulation.kind`` and of the frames),
+``CROSSING_COLUMNS`` (the columns of ``crossings.npy`` and ``Simulation.crossings()``) and
+``lattice_shear_moduli`` (the particle lattice's shear rigidity under pressure).
 
 >>> import sphjet
 >>> sim = sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.01, "t_end": 0.05})
@@ -10,26 +13,29 @@ The engine is Rust (``sphjet._core``); this package adds case set-up helpers and
 
 from __future__ import annotations
 
-import enum
 import sys
 from os import PathLike
 from typing import Any, Callable
 
 from . import _core
-from ._core import SimulationError, scene_descriptions, scenes, show_scene
+from ._core import CROSSING_COLUMNS, SimulationError, lattice_shear_moduli, scene_descriptions, scenes, show_scene
+from .kind import Kind
 from .post import post_process
 
-__all__ = ["Kind", "Simulation", "SimulationError", "scenes", "scene_descriptions", "show_scene", "sweep", "__version__"]
+__all__ = [
+    "CROSSING_COLUMNS",
+    "Kind",
+    "Simulation",
+    "SimulationError",
+    "lattice_shear_moduli",
+    "scenes",
+    "scene_descriptions",
+    "show_scene",
+    "sweep",
+    "__version__",
+]
+#: The version of the engine and the package (Cargo.toml's), as ``sphjet --version`` prints it.
 __version__: str = _core.__version__
-
-
-class Kind(enum.IntEnum):
-    """What a particle is: the values of ``Simulation.kind``, of frames and of checkpoints."""
-
-    FLUID = 0
-    WALL = 1
-    #: A nozzle buffer particle: moving at the jet speed, it becomes fluid at the exit plane.
-    INLET = 2
 
 
 class Simulation(_core.Simulation):
@@ -107,7 +113,8 @@ class Simulation(_core.Simulation):
 
 def sweep(spec, out="out/sweep", client=None, **options):
     """Run a sweep file (a path, or the same as a dict) on Dask and return its results table
-    (a pandas DataFrame); see ``sphjet.sweeps.api.sweep`` for the options."""
+    (a pandas DataFrame); see ``sphjet.sweeps.api.sweep`` for the options. Needs the extra
+    ``sphjet[sweeps]``: without it, ``sphjet.extras.MissingExtra`` (an ImportError) says so."""
     from .sweeps import sweep as run_sweep
 
     return run_sweep(spec, out=out, client=client, **options)

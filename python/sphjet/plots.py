@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
+
+from .atomic import atomic_write
+from .kind import Kind
 
 
 def _pyplot():
@@ -32,7 +32,7 @@ def jet_views(mesh, path, title="", vmax=None):
     with a scale bar. Written atomically."""
     plt = _pyplot()
     kind = np.asarray(mesh.point_data["kind"]).ravel()
-    fluid = kind == 0
+    fluid = kind == Kind.FLUID
     x = np.asarray(mesh.points)[fluid] * 1e3
     speed = np.linalg.norm(np.asarray(mesh.point_data["velocity"])[fluid], axis=1)
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), constrained_layout=True)
@@ -57,22 +57,23 @@ def jet_views(mesh, path, title="", vmax=None):
     plt.close(fig)
 
 
-def jet_animation(out_dir, path, max_frames=40, fps=8):
+def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None):
     """GIF of the two views over a run's frames (at most ``max_frames``, evenly picked), on
     fixed axes and a fixed speed scale so the sheet's growth reads from frame to frame.
-    Written atomically; returns the number of frames drawn."""
+    ``frames``: the run's (time, mesh) pairs when the caller has read them (default: read
+    from ``out_dir``). Written atomically; returns the number of frames drawn."""
     from matplotlib.animation import PillowWriter
 
     from .io import read_frames
 
     plt = _pyplot()
-    frames = list(read_frames(out_dir))
+    frames = list(read_frames(out_dir)) if frames is None else frames
     if not frames:
         return 0
     pick = np.unique(np.linspace(0, len(frames) - 1, min(max_frames, len(frames))).round().astype(int))
     # Axes and colour scale from the last frame, which holds the largest sheet.
     last = frames[-1][1]
-    fluid_last = np.asarray(last.point_data["kind"]).ravel() == 0
+    fluid_last = np.asarray(last.point_data["kind"]).ravel() == Kind.FLUID
     xl = np.asarray(last.points)[fluid_last] * 1e3
     vl = np.linalg.norm(np.asarray(last.point_data["velocity"])[fluid_last], axis=1)
     vmax = float(np.percentile(vl, 99.5)) if len(vl) else 1.0
@@ -94,31 +95,32 @@ def jet_animation(out_dir, path, max_frames=40, fps=8):
     title = fig.suptitle(f"t = {frames[pick[-1]][0] * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
     fig.canvas.draw()
     fig.set_layout_engine("none")
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.gif")
     writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(tmp), dpi=80):
-        for k in pick:
-            t, mesh = frames[k]
-            fluid = np.asarray(mesh.point_data["kind"]).ravel() == 0
-            x = np.asarray(mesh.points)[fluid] * 1e3
-            speed = np.linalg.norm(np.asarray(mesh.point_data["velocity"])[fluid], axis=1)
-            for dot, (i, j) in zip(dots, views):
-                order = np.argsort(x[:, 3 - i - j])
-                dot.set_offsets(x[order][:, [i, j]])
-                dot.set_array(speed[order])
-            title.set_text(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
-            writer.grab_frame()
-    plt.close(fig)
-    os.replace(tmp, path)
+
+    def draw(tmp):
+        with writer.saving(fig, str(tmp), dpi=80):
+            for k in pick:
+                t, mesh = frames[k]
+                fluid = np.asarray(mesh.point_data["kind"]).ravel() == Kind.FLUID
+                x = np.asarray(mesh.points)[fluid] * 1e3
+                speed = np.linalg.norm(np.asarray(mesh.point_data["velocity"])[fluid], axis=1)
+                for dot, (i, j) in zip(dots, views):
+                    order = np.argsort(x[:, 3 - i - j])
+                    dot.set_offsets(x[order][:, [i, j]])
+                    dot.set_array(speed[order])
+                title.set_text(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+                writer.grab_frame()
+
+    try:
+        atomic_write(path, draw)
+    finally:
+        plt.close(fig)
     return len(pick)
 
 
 def _save(fig, path):
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    """``fig`` as the image at ``path`` (its format from the suffix), written atomically."""
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
 
 
 def speed_error_plot(records, path, title):
@@ -211,7 +213,7 @@ def spray_figure(section, rows, frame, plane, path, title="", taylor=None):
     ax_n.set_title(f"drops of at least {section['min_particles']} particles, {t_min * 1e3:.1f}-{t_max * 1e3:.1f} ms")
     ax_v.set_title("volume-weighted")
     pd_ = frame.point_data
-    keep = (np.asarray(pd_["kind"]).ravel() == 0) & ((np.asarray(pd_["flags"]).ravel() & POST_IMPINGEMENT) > 0)
+    keep = (np.asarray(pd_["kind"]).ravel() == Kind.FLUID) & ((np.asarray(pd_["flags"]).ravel() & POST_IMPINGEMENT) > 0)
     p = np.asarray(frame.points, dtype=float)[keep] - plane.centre
     ax_f.scatter(p @ plane.e1 * 1e3, p @ plane.e2 * 1e3, s=0.4, c="tab:blue", linewidths=0, alpha=0.5)
     edge = section.get("edge")

@@ -4,7 +4,8 @@ call ``post_process``, so both leave the same folder. For runs with flux probes 
 impinging jets): the sheet diagnostics (``summary.json`` gains a ``jets`` section), the spray
 (a ``spray`` section, ``drops.npy`` and ``spray.png``, ``sphjet.analysis.spray.analyse_run``;
 for a scene with a Weber number also a ``closed_sheet`` section), the two
-views as ``views.png`` and their animation over the run's frames as ``views.gif``."""
+views as ``views.png`` and their animation over the run's frames as ``views.gif``. The frames
+are read once (``sphjet.io.read_frames``) and handed to each of these."""
 
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write
+
 
 def post_process(out_dir: str | os.PathLike) -> None:
     """Post-process a run's folder: the jets diagnostics when it has probe crossings."""
@@ -24,11 +27,12 @@ def post_process(out_dir: str | os.PathLike) -> None:
         _post_process_jets(out_dir)
 
 
-def _spray(out_dir: Path, jets_result: dict, summary: dict, frame) -> tuple[dict, dict | None]:
+def _spray(out_dir: Path, jets_result: dict, summary: dict, frames: list) -> tuple[dict, dict | None]:
     """The spray section (``sphjet.analysis.spray.analyse_run``, in the fitted sheet plane),
     drops.npy and spray.png, written atomically, and for a scene with a Weber number the
     closed-sheet section (``analyse_closed_sheet``: the sheet's outline against Taylor's rim).
-    A failure is reported in the section, not raised, so the jets diagnostics stay."""
+    ``frames``: the run's (time, mesh) pairs. A failure is reported in the section, not
+    raised, so the jets diagnostics stay."""
     from .analysis import jets, spray
     from .plots import spray_figure
 
@@ -37,19 +41,16 @@ def _spray(out_dir: Path, jets_result: dict, summary: dict, frame) -> tuple[dict
         centre = np.zeros(3)
         normal = jets_result.get("sheet_normal", [0.0, 1.0, 0.0])
         plane = jets.plane_from_normal(centre, normal)
-        section, rows = spray.analyse_run(out_dir, plane=plane)
-        tmp = out_dir / ".drops.npy.tmp"
-        with open(tmp, "wb") as f:
-            np.save(f, rows)
-        os.replace(tmp, out_dir / "drops.npy")
+        section, rows = spray.analyse_run(out_dir, plane=plane, frames=frames)
+        atomic_write(out_dir / "drops.npy", lambda tmp: np.save(tmp, rows))
         section["file"] = "drops.npy"
         taylor = None
         if "weber" in tomllib.loads((out_dir / "scene.toml").read_text()):
-            closed = spray.analyse_closed_sheet(out_dir)
+            closed = spray.analyse_closed_sheet(out_dir, frames=frames)
             phi = np.radians(np.linspace(-90.0, 90.0, 181))
             taylor = (phi, closed["jet_radius"] * jets.taylor_rim(phi, closed["weber"], np.radians(closed["half_angle_deg"])))
         title = f"{summary['scene']}, dx = {section['dx'] * 1e3:g} mm"
-        spray_figure(section, rows, frame, plane, out_dir / "spray.png", title=title, taylor=taylor)
+        spray_figure(section, rows, frames[-1][1], plane, out_dir / "spray.png", title=title, taylor=taylor)
         section["picture"] = "spray.png"
     except Exception as e:  # reported in summary.json and on stderr
         print(f"sphjet: spray diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
@@ -59,21 +60,21 @@ def _spray(out_dir: Path, jets_result: dict, summary: dict, frame) -> tuple[dict
 
 def _post_process_jets(out_dir: Path) -> None:
     from .analysis import jets
+    from .io import read_frames
     from .plots import jet_animation, jet_views
 
     summary_path = out_dir / "summary.json"
-    result = jets.analyse(out_dir)
+    frames = list(read_frames(out_dir))  # each frame read once, for every step below
+    frame = frames[-1][1]
+    result = jets.analyse(out_dir, frame=frame)
     summary = json.loads(summary_path.read_text())
     summary["jets"] = result
-    _, _, frame = jets.load_run(out_dir)
-    summary["spray"], closed = _spray(out_dir, result, summary, frame)
+    summary["spray"], closed = _spray(out_dir, result, summary, frames)
     if closed is not None:
         summary["closed_sheet"] = closed
-    tmp = summary_path.with_name(".summary.json.tmp")
-    tmp.write_text(json.dumps(summary, indent=2))
-    os.replace(tmp, summary_path)
+    atomic_write(summary_path, json.dumps(summary, indent=2))
     jet_views(frame, out_dir / "views.png", title=f"{summary['scene']}, t = {summary['time'] * 1e3:.2f} ms")
-    jet_animation(out_dir, out_dir / "views.gif")
+    jet_animation(out_dir, out_dir / "views.gif", frames=frames)
     if "error" in result:
         print(f"sphjet: jets: {result['error']}; views in {out_dir / 'views.png'}", file=sys.stderr)
         return

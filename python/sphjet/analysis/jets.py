@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .._core import CROSSING_COLUMNS, POST_IMPINGEMENT
+from ..kind import Kind
 
 # CROSSING_COLUMNS: the columns of ``crossings.npy`` (one row per outward crossing of a probe
 # sphere); POST_IMPINGEMENT: the particle flag bit of fluid past the impingement point. Both
@@ -235,24 +236,27 @@ def breakup_distance(points, plane: Plane, dx, r_min, r_max, half_width=math.rad
     return float(edges[empty[0]]) if len(empty) else float("nan")
 
 
-def load_run(out_dir):
+def load_run(out_dir, frame=None):
     """(summary dict, crossings array, last frame as a meshio.Mesh) of a run's output folder.
     Both are the full flow's for a run with symmetry planes (the engine records every crossing
-    with its mirror images; the frame is unfolded by :func:`sphjet.io.read_last_frame`)."""
-    from ..io import read_last_frame
-
+    with its mirror images; the frame is unfolded by :func:`sphjet.io.read_last_frame`).
+    ``frame``: the last frame already read, returned as it is instead of read again."""
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
     crossings = np.load(out_dir / "crossings.npy")
-    return summary, crossings, read_last_frame(out_dir)
+    if frame is None:
+        from ..io import read_last_frame
+
+        frame = read_last_frame(out_dir)
+    return summary, crossings, frame
 
 
-def analyse(out_dir, diameter=None, half_angle=math.radians(30), window=None, radii_d=(3, 4, 5, 6, 8)):
+def analyse(out_dir, diameter=None, half_angle=math.radians(30), window=None, radii_d=(3, 4, 5, 6, 8), frame=None):
     """All sheet diagnostics of a jets run: plane, flux distribution against Hasson & Peck and
     Ibrahim & Przekwas, outward flux against inflow, sheet speed, spray angles, mass balance,
     breakup distance. ``window`` = (t_min, t_max) for the flux averages (default: the last
-    40 % of the run)."""
-    summary, crossings, frame = load_run(out_dir)
+    40 % of the run); ``frame``: the run's last frame, when the caller has read it already."""
+    summary, crossings, frame = load_run(out_dir, frame)
     nozzles = summary["nozzles"]
     d = diameter or nozzles[0]["diameter"]
     t_end = summary["time"]
@@ -262,7 +266,7 @@ def analyse(out_dir, diameter=None, half_angle=math.radians(30), window=None, ra
     x = frame.points
     m = frame.point_data["mass"].ravel()
     r = np.linalg.norm(x, axis=1)
-    sheet = (kind == 0) & (flags & POST_IMPINGEMENT > 0) & (r >= 3 * d) & (r <= 8 * d)
+    sheet = (kind == Kind.FLUID) & (flags & POST_IMPINGEMENT > 0) & (r >= 3 * d) & (r <= 8 * d)
     result = {"window": [t_min, t_max], "diameter": d}
     if sheet.sum() < 3:
         result["error"] = "no sheet yet: fewer than 3 post-impingement particles at 3 d to 8 d"
@@ -309,6 +313,6 @@ def analyse(out_dir, diameter=None, half_angle=math.radians(30), window=None, ra
     result["sheet_speed_over_jet_speed"] = result["sheet_speed"] / nozzles[0]["speed"]
     result["mass_balance"] = summary["diagnostics"]["mass_balance"]
     result["mass_held"] = summary["diagnostics"]["mass_held"]
-    fluid = kind == 0
+    fluid = kind == Kind.FLUID
     result["breakup_distance"] = breakup_distance(x[fluid & (flags & POST_IMPINGEMENT > 0)], plane, summary["dx"], 2 * d, 0.9 * np.max(r[fluid]))
     return result

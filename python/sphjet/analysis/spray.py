@@ -33,6 +33,7 @@ from scipy.special import digamma
 
 from .._core import POST_IMPINGEMENT
 from ..io import read_frames
+from ..kind import Kind
 from .jets import Plane, bin_average, taylor_rim
 
 __all__ = [
@@ -487,7 +488,7 @@ DROP_COLUMNS = ("time", "n_particles", "volume", "diameter", "x", "y", "z", "vx"
 def _frame_drops(frame, link, centre):
     """:func:`frame_drops`, and the intact sheet's particle positions as a fourth item."""
     pd_ = frame.point_data
-    keep = (pd_["kind"].ravel() == 0) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
+    keep = (pd_["kind"].ravel() == Kind.FLUID) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
     if not keep.any():
         return None, None, math.nan, None
     x = np.asarray(frame.points, dtype=float)[keep]
@@ -510,7 +511,7 @@ def frame_drops(frame, link, centre):
     return _frame_drops(frame, link, centre)[:3]
 
 
-def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, window=None, plane=None):
+def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, window=None, plane=None, frames=None):
     """The spray of a jets run's output folder, over its frames: (summary dict, drops.npy rows).
 
     The summary holds the link length, the window (default: the last 40 % of the run, as the
@@ -522,7 +523,9 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
     the window's frames (:func:`statistics`), with Rosin–Rammler and gamma fits and the drops'
     speed and direction by size class (:func:`velocity_by_size`) when at least 10 drops are
     resolved. The drop sizes are in units the resolution sets: a drop of a few Δx is
-    resolution, not physics (``resolved_min_diameter`` and ``dx`` are given to compare)."""
+    resolution, not physics (``resolved_min_diameter`` and ``dx`` are given to compare).
+    ``frames``: the run's (time, mesh) pairs when the caller has read them (default: read
+    from ``out_dir`` by :func:`sphjet.io.read_frames`)."""
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
     scene = tomllib.loads((out_dir / "scene.toml").read_text())
@@ -536,7 +539,7 @@ def analyse_run(out_dir, link_over_dx=DEFAULT_LINK_OVER_DX, min_particles=14, wi
     t_min, t_max = window or (0.6 * t_end, t_end)
     rows, breakup, edges, ligaments = [], [], [], []
     pooled = {"diameter": [], "volume": [], "n_particles": [], "velocity": []}
-    for t, frame in read_frames(out_dir):
+    for t, frame in read_frames(out_dir) if frames is None else frames:
         d, intact, length, sheet = _frame_drops(frame, link, centre)
         if d is None:
             continue
@@ -632,7 +635,7 @@ def velocity_by_size(diameters, velocities, plane, bins=5):
     return out
 
 
-def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=None):
+def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=None, frames=None):
     """A closed-rim sheet of a run of two equal jets (``closed-rim-jets``) against Taylor's rim.
 
     In each frame of the window (default: the last 40 % of the run), the intact sheet (as in
@@ -644,7 +647,8 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=Non
     link's width, 2 max w) over the closed frames, and the mean edge per bin of the closed
     frames, all over the jet radius and beside :func:`sphjet.analysis.jets.taylor_rim`
     (averaged over each bin). ``half_angle``
-    (radians) defaults to half the angle between the first two nozzles' directions.
+    (radians) defaults to half the angle between the first two nozzles' directions;
+    ``frames`` are the run's (time, mesh) pairs, as for :func:`analyse_run`.
     """
     out_dir = Path(out_dir)
     summary = json.loads((out_dir / "summary.json").read_text())
@@ -662,7 +666,7 @@ def analyse_closed_sheet(out_dir, window=None, phi_step_deg=10.0, half_angle=Non
     edges = np.radians(np.arange(-90.0, 90.0 + 0.5 * phi_step_deg, phi_step_deg))
     link = DEFAULT_LINK_OVER_DX * dx
     closures, outlines, widths = [], [], []
-    for t, frame in read_frames(out_dir):
+    for t, frame in read_frames(out_dir) if frames is None else frames:
         if not t_min <= t <= t_max * (1 + 1e-12):
             continue
         sheet = _frame_drops(frame, link, centre)[3]

@@ -5,8 +5,9 @@ log, and what a new attempt does with the folder it finds."""
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
+
+from ..atomic import atomic_write
 
 #: The lock that one live run holds on its folder.
 LOCK_FILE = ".sweep.lock"
@@ -40,9 +41,7 @@ def same_job(folder: Path, job: dict) -> bool:
 
 
 def write_job(folder: Path, job: dict) -> None:
-    tmp = folder / (JOB_FILE + ".tmp")
-    tmp.write_text(json.dumps({k: job[k] for k in ("name", "scene", "scene_text", "overrides")}, indent=1))
-    os.replace(tmp, folder / JOB_FILE)
+    atomic_write(folder / JOB_FILE, json.dumps({k: job[k] for k in ("name", "scene", "scene_text", "overrides")}, indent=1))
 
 
 def plan(folder: Path, job: dict) -> str:

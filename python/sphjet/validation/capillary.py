@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .. import Simulation, SimulationError
+from .. import Kind, Simulation, SimulationError
 from .exact import (
     E_SHEET,
     R_JET,
@@ -50,7 +50,7 @@ def run_sampled(sim, clock, times, sample):
 
 def drop_state(sim):
     """Centre, equivalent radius (from the fluid volume Σ m/ρ), and the fluid arrays."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x = sim.positions[f]
     m = sim.mass[f]
     rho = sim.density[f]
@@ -134,7 +134,7 @@ def laplace(dim, res, overrides=None):
 def mode2_moment(sim):
     """Q = Σ m [x² − mean of the other axes' squares] about the centre of mass: the mode-2
     deformation along x (linear in its amplitude), over the fluid mass."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x = sim.positions[f]
     m = sim.mass[f]
     c = (m[:, None] * x).sum(axis=0) / m.sum()
@@ -245,7 +245,7 @@ def drop_oscillation(dim, res, overrides=None):
 
 def sheet_tips(sim):
     """x of the sheet's two ends: the extreme fluid particles, plus/minus Δx/2."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x = sim.positions[f, 0]
     half = 0.5 * sim.parameters["dx"]
     return float(x.min() - half), float(x.max() + half)
@@ -256,7 +256,7 @@ def rim_centroids(sim, thickness):
     the rim's thickest Δx-wide slice, to the first slice no thicker than 1.2 e, where the rim has
     joined the flat sheet (nan before a rim thicker than that has formed). The rim's centre
     moves at the Taylor–Culick speed; its tip trails it by the rim's growing radius."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x, y = sim.positions[f, 0], sim.positions[f, 1]
     dx = sim.parameters["dx"]
     out = []
@@ -351,7 +351,7 @@ def sheet_retraction(res, overrides=None):
 def column_profile(sim, length, nbins):
     """Radius of each slice of the periodic column from its fluid volume, R = sqrt(V/(π Δz)),
     and the slices' volumes, over ``nbins`` slices of [0, length)."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     z = np.mod(sim.positions[f, 2], length)
     vol = sim.mass[f] / sim.density[f]
     dz = length / nbins
@@ -402,7 +402,7 @@ def rayleigh_plateau(kr, res, overrides=None):
     s_exact = rayleigh_plateau_rate(sigma, rho0, R_JET, kr_actual)
     k = 2 * math.pi / length
     x = sim.positions
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     r = np.hypot(x[:, 0], x[:, 1])
     amp = s_exact * RP_EPSILON * R_JET / (k * float(bessel_i(1, kr_actual)))
     v = np.zeros_like(x)

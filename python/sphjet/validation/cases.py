@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from .. import Simulation, SimulationError
+from .. import Kind, Simulation, SimulationError
 from .exact import (
     CHANNEL_TIMES,
     G_PL,
@@ -72,7 +72,7 @@ def _channel_case(case, scene, n_walls, exact, res, u_scale):
     errors, profiles, mid = {}, {}, {}
     for t in CHANNEL_TIMES + [T_STEADY]:
         clock.run(sim, t)
-        f = np.asarray(sim.kind) == 0
+        f = np.asarray(sim.kind) == Kind.FLUID
         y = sim.positions[f, 1]
         u = sim.velocities[f, 0]
         ue = exact(y, t)
@@ -126,7 +126,7 @@ def taylor_green(res, overrides=None):
     t_arr, ke = np.array(hist_t), np.array(hist_ke)
     exact = np.exp(2 * b * t_arr)
     rel = np.abs(ke / exact - 1)
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x = sim.positions[f]
     v = sim.velocities[f]
     linf = float(np.max(np.linalg.norm(v - tg_exact_velocity(x, 2.0, b), axis=1)) / math.exp(2 * b))
@@ -169,12 +169,12 @@ def hydrostatic(res):
     history = {"t": [], "pressure_rms": [], "max_speed_over_sqrt_gH": []}
     for t in HYDRO_TIMES:
         clock.run(sim, t)
-        f = np.asarray(sim.kind) == 0
+        f = np.asarray(sim.kind) == Kind.FLUID
         e = (sim.pressure[f] - rho0 * g * (H_TANK - sim.positions[f, 1])) / scale
         history["t"].append(t)
         history["pressure_rms"].append(float(np.sqrt(np.mean(e**2))))
         history["max_speed_over_sqrt_gH"].append(float(np.max(np.linalg.norm(sim.velocities[f], axis=1)) / math.sqrt(g * H_TANK)))
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     y = sim.positions[f, 1]
     p = sim.pressure[f]
     pe = rho0 * g * (H_TANK - y)
@@ -214,7 +214,7 @@ def hydrostatic(res):
 def dam_front(sim, dx):
     """Surge front x/L: the largest x of fluid particles in the two layers nearest the floor
     (y < 2Δx), plus Δx/2 (a particle's half-spacing, so the front is exactly x/L = 1 at T = 0)."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x = sim.positions[f]
     low = x[:, 1] < 2 * dx
     return float((x[low, 0].max() + 0.5 * dx) / L_DAM) if low.any() else float("nan")
@@ -292,7 +292,7 @@ def dam_break(res, overrides=None, t_after=None, case="dam-break"):
 
 def dam_state(sim, dx):
     """Max density deviation, highest fluid particle and fluid particles past the wall planes."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x = sim.positions[f]
     rho0 = sim.parameters["rho0"]
     past = int(np.count_nonzero((x[:, 0] < 0) | (x[:, 0] > 4 * L_DAM) | (x[:, 1] < 0)))
@@ -326,7 +326,7 @@ def power_law(n, res):
     errors, prev, change = {}, None, float("nan")
     for t in PL_TIMES:
         clock.run(sim, t)
-        f = np.asarray(sim.kind) == 0
+        f = np.asarray(sim.kind) == Kind.FLUID
         order = np.argsort(sim.ids[f])
         y = sim.positions[f, 1][order]
         u = sim.velocities[f, 0][order]

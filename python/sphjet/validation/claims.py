@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import Simulation, SimulationError
+from .. import Kind, Simulation, SimulationError
 from .cases import dam_break, dam_front
 from .exact import H_TANK, L_DAM
 from .measures import Clock, disorder, settings, threads, time_label
@@ -94,7 +94,7 @@ def stress_to_viscous_ratio(sim, lambdas, eta, chunk=256):
     acceleration −Σ m_j f_ij^n (R_i + R_j) ∇W_ij against the Morris viscous acceleration, both
     over fluid neighbours only (2-D cubic spline, f_ij = W(r)/W(Δx)). Median and 90th
     percentile for each λ set."""
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x, v = sim.positions[f], sim.velocities[f]
     rho, p, m = sim.density[f], sim.pressure[f], sim.mass[f]
     h, dx = sim.parameters["h"], sim.parameters["dx"]
@@ -160,14 +160,14 @@ def claim_stress(log=print):
         try:
             for t in VISC_TIMES:
                 clock.run(sim, t)
-                f = np.asarray(sim.kind) == 0
+                f = np.asarray(sim.kind) == Kind.FLUID
                 order = np.argsort(sim.ids[f])
                 snaps[t] = {"v": sim.velocities[f][order], "ids": sim.ids[f][order], "x": sim.positions[f][order]}
                 if preset == "off" and abs(t - 0.3) < 1e-9:
                     ratio = stress_to_viscous_ratio(sim, {k: (*lam, 4.0) for k, lam in STRESS_LAMBDAS.items()}, VISC_ETA)
         except (SimulationError, ValueError) as e:
             status, message = "blew up", str(e)
-        f = np.asarray(sim.kind) == 0
+        f = np.asarray(sim.kind) == Kind.FLUID
         st = tomllib.loads(sim.scene_toml)["terms"]["artificial_stress"]
         lam = STRESS_LAMBDAS.get(st["preset"])
         if lam is not None:
@@ -175,7 +175,7 @@ def claim_stress(log=print):
         rec = {
             "preset": preset,
             "lambdas": lam,
-            "min_pressure_end": float(np.min(sim.pressure[np.asarray(sim.kind) == 0])),
+            "min_pressure_end": float(np.min(sim.pressure[np.asarray(sim.kind) == Kind.FLUID])),
             "p0": sim.parameters["p0"],
             "status": status,
             "message": message,
@@ -237,7 +237,7 @@ def sealed_tank(log=print):
         )
         clock = Clock()
         clock.run(sim, TANK_T_END)
-        f = np.asarray(sim.kind) == 0
+        f = np.asarray(sim.kind) == Kind.FLUID
         x, p = sim.positions[f], sim.pressure[f]
         g, rho0 = abs(sim.parameters["gravity"][1]), sim.parameters["rho0"]
         top = x[:, 1] > H_TANK - dx

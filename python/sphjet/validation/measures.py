@@ -13,6 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..kind import Kind
+
+
 def threads() -> int:
     """Worker threads of the engine: rayon's global pool uses RAYON_NUM_THREADS or all cores."""
     env = os.environ.get("RAYON_NUM_THREADS")
@@ -97,7 +100,7 @@ def record(case, resolution, sim, clock, error_name, error, errors=None, **extra
         "case": case,
         "resolution": resolution,
         "n_particles": n,
-        "n_fluid": int(np.count_nonzero(np.asarray(sim.kind) == 0)),
+        "n_fluid": int(np.count_nonzero(np.asarray(sim.kind) == Kind.FLUID)),
         "n_steps": steps,
         "t_end": float(sim.time),
         "wall_seconds": clock.wall,

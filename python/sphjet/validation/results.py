@@ -4,11 +4,13 @@ folder read back (``--update``, ``--report-only``), and the console table of a r
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from ..atomic import atomic_write
+
 
 def _json_default(o):
     if isinstance(o, (np.floating,)):
@@ -22,10 +24,7 @@ def _json_default(o):
 
 def write_json(path: Path, obj, default=_json_default) -> None:
     """obj as JSON in path, through a temporary file and a rename (never half-written)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=1, default=default, allow_nan=True))
-    os.replace(tmp, path)
+    atomic_write(path, json.dumps(obj, indent=1, default=default, allow_nan=True))
 
 
 def print_table(records, summaries, file=None):

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from .. import Simulation, SimulationError
+from .. import Kind, Simulation, SimulationError
 from .exact import L_DAM
 from .cases import dam_state
 from .measures import Clock, disorder, parse_failure, settings, threads
@@ -137,14 +137,14 @@ output_interval = 0.1
 
 
 def _energy_dam(sim):
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     m = sim.mass[f]
     g = abs(sim.parameters["gravity"][1])
     return float(0.5 * np.sum(m * np.sum(sim.velocities[f] ** 2, axis=1)) + np.sum(m * g * sim.positions[f, 1]))
 
 
 def _angular_momentum(sim):
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x, v, m = sim.positions[f], sim.velocities[f], sim.mass[f]
     return float(np.sum(m * (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0])))
 
@@ -196,7 +196,7 @@ def _stability_run(scene, factors, label):
     try:
         for t in samples:
             clock.run(sim, t)
-            f = np.asarray(sim.kind) == 0
+            f = np.asarray(sim.kind) == Kind.FLUID
             dev = np.abs(sim.density[f] / rho0 - 1)
             t_hist.append(t)
             dmax_hist.append(float(dev.max()))
@@ -215,7 +215,7 @@ def _stability_run(scene, factors, label):
                 core_cv.append(disorder(x[core], dx, None, h)["nn_cv"] if core.sum() > 2 else float("nan"))
     except (SimulationError, ValueError) as e:
         status, message = "blew up", str(e)
-    f = np.asarray(sim.kind) == 0
+    f = np.asarray(sim.kind) == Kind.FLUID
     x = sim.positions[f]
     finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(sim.velocities[f])))
     fail_step, fail_time = parse_failure(message)
