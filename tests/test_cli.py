@@ -185,3 +185,18 @@ def test_help_lists_validate_and_sweep(run_cli):
     assert r.returncode == 0 and "--scheduler" in r.stdout and "sphjet sweep" in r.stdout
     r = run_cli("sweep", "--help")
     assert r.returncode == 0 and "--threads-per-run" in r.stdout
+
+
+def test_cli_main_returns_the_run_folder_it_created_or_resumed(tmp_path, capsys):
+    # No process global: the folder comes back with the status, whatever the run's outcome,
+    # and None when no folder was made (another command, or a scene refused before any write).
+    from sphjet import _core
+
+    out = tmp_path / "tg"
+    run = ["sphjet", "run", "taylor-green-2d", "--set", "dx=0.1", "--t-end", "0.01", "--out", str(out)]
+    assert _core.cli_main(run) == (0, out)
+    assert _core.cli_main(["sphjet", "scenes"]) == (0, None)
+    assert _core.cli_main([*run[:-1], str(tmp_path / "bad"), "--set", "nope=1"]) == (1, None)
+    assert not (tmp_path / "bad").exists()
+    assert _core.cli_main(["sphjet", "run", "--resume", str(out), "--t-end", "0.02"]) == (0, out)
+    assert _core.cli_main(["sphjet", "--version"]) == (0, None)

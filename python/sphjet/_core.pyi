@@ -2,6 +2,7 @@
 classes and functions, documented here for the API reference."""
 
 from os import PathLike
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -159,7 +160,7 @@ def scene_descriptions() -> list[tuple[str, str]]:
     """(name, one-line description) of each built-in scene."""
 def show_scene(scene: str, overrides: dict[str, Any] | None = None) -> str:
     """The full TOML of a scene with overrides applied, defaults included."""
-def cli_main(argv: list[str]) -> tuple[int, str | None]:
+def cli_main(argv: list[str]) -> tuple[int, Path | None]:
     """Run the command line on ``argv`` (argv[0] is the program name): (exit status, the
     output folder of ``sphjet run`` once it was created or resumed, else None)."""
 def lattice_shear_moduli(kernel: str, h_over_dx: float, dim: int) -> tuple[float, float]:
