@@ -5,7 +5,6 @@ import csv
 
 import meshio
 import numpy as np
-import pandas as pd
 import pytest
 import sphjet
 from test_geometry import cube, icosphere, write_stl
@@ -138,6 +137,13 @@ GAUGES = {
 }
 
 
+def read_gauges(path):
+    """gauges.csv as {column: float64 array}, a dry sample's empty cell or nan as NaN (the
+    core's tests need no pandas: it comes with the sweeps extra)."""
+    rows = list(csv.reader(path.read_text().splitlines()))
+    return {name: np.array([float(r[i]) if r[i] else np.nan for r in rows[1:]]) for i, name in enumerate(rows[0])}
+
+
 def test_gauges_csv_of_a_resumed_run_is_the_unstopped_runs(tmp_path, run_cli):
     sets = ["--set", f"gauge={GAUGE_TOML}", "--set", "dx=0.02", "--set", "t_end=0.3"]
     straight = run_cli("run", "dam-break-2d", "--out", "a", *sets)
@@ -150,14 +156,14 @@ def test_gauges_csv_of_a_resumed_run_is_the_unstopped_runs(tmp_path, run_cli):
     assert a == b
     rows = list(csv.reader(a.splitlines()))
     assert rows[0] == ["time", "wall.pressure", "wall.density", "wall.velocity_x", "wall.velocity_y", "level.elevation"]
-    table = pd.read_csv(tmp_path / "a" / "gauges.csv")
+    table = read_gauges(tmp_path / "a" / "gauges.csv")
     np.testing.assert_allclose(table["time"], np.arange(31) * 0.01, rtol=0, atol=1e-15)
     # The surge reaches the far wall (x = 0.584 m) after about 0.2 s: dry before, wet after.
-    assert table["wall.pressure"][table["time"] < 0.1].isna().all()
-    assert table["wall.pressure"].iloc[-3:].notna().all()
+    assert np.isnan(table["wall.pressure"][table["time"] < 0.1]).all()
+    assert np.isfinite(table["wall.pressure"][-3:]).all()
     # The column (0.292 m) falls.
     assert abs(table["level.elevation"][0] - 0.292) < 0.5 * 0.02
-    assert table["level.elevation"].iloc[-1] < 0.2
+    assert table["level.elevation"][-1] < 0.2
     meta = __import__("json").loads((tmp_path / "a" / "gauges.json").read_text())
     assert meta["interval"] == 0.01 and meta["samples"] == 31 and meta["up"] == "+y"
     assert [g["name"] for g in meta["gauges"]] == ["wall", "level"]
@@ -167,10 +173,10 @@ def test_simulation_gauges_are_the_files_columns(tmp_path):
     sim = sphjet.Simulation.from_scene("dam-break-2d", GAUGES)
     sim.run(out=tmp_path / "run")
     got = sim.gauges()
-    table = pd.read_csv(tmp_path / "run" / "gauges.csv")
-    assert list(got) == list(table.columns)
-    for c in table.columns:
-        np.testing.assert_array_equal(got[c], table[c].to_numpy())
+    table = read_gauges(tmp_path / "run" / "gauges.csv")
+    assert list(got) == list(table)
+    for c in table:
+        np.testing.assert_array_equal(got[c], table[c])
     assert sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02, "gauge": []}).gauges() == {}
 
 
