@@ -150,8 +150,8 @@ def _angular_momentum(sim):
 
 
 #: The stability matrix and the paper's claims vary the paper's factors on its model: the
-#: delta-SPH term that dam-break-2d enables (for usable wall pressure, since session 11) would
-#: mask them, so their dam breaks run without it.
+#: delta-SPH term that dam-break-2d enables (for usable wall pressure, since commit d7af88c,
+#: 2026-12-18) would mask them, so their dam breaks run without it.
 PAPER_MODEL = {"terms.density_diffusion.enabled": False}
 
 
