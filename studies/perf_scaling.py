@@ -1,119 +1,125 @@
-#!/usr/bin/env python3
-"""Scaling of one step from about 10k to 2M particles, 1 and 2 threads, with peak memory per
-particle; prints a Markdown table (docs/reports/performance.md). The scene is the 3-D dam break by
-default; `--scene benches/scenes/fluid-box-3d.toml` (a periodic box of water, no walls) keeps
-the same composition at every size.
+"""The step timer and how the step's cost scales: with threads and with size.
 
-Runs the Rust example `perf_step` (build it first: `cargo build --release --example perf_step`)
-once per (size, threads); each run builds the scene, takes `--warmup` steps, then times
-`--steps` steps and reports wall and CPU seconds and VmHWM (see examples/perf_step.rs).
-
-    python3 studies/perf_scaling.py [--scene S] [--sizes 10000,100000,...] [--threads 1,2] [--json out.json]
-
-With `--against K` (a per-axis count, with `--per-axis`), each size is instead timed in one
-process with the box of K per side, blocks of two steps alternating between the two
-(`perf_step --against-dx`): the table gives each size's cost per particle-step relative to
-K's, median and quartiles of the pairs, which a machine whose speed drifts between runs
-cannot bias.
+Builds and runs the Rust example `perf_step` (examples/perf_step.rs), which builds a scene
+(or loads a checkpoint with `--resume`), takes warm-up steps, times the steps that follow and
+prints one JSON line. Each run here adds the child's peak resident set (``ru_maxrss`` from
+``os.wait4``) and the command that reproduces it. Used by ``python3 -m studies.performance``.
 """
-import argparse
+
+from __future__ import annotations
+
 import json
 import os
+import shlex
+import statistics
 import subprocess
-import sys
+import tempfile
+from pathlib import Path
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-EXE = os.path.join(ROOT, "target", "release", "examples", "perf_step")
+ROOT = Path(__file__).resolve().parent.parent
+BOX = "benches/scenes/fluid-box-3d.toml"
+BOX_SIDE = 0.3  # m, the periodic box's edge (its [domain])
 
 
-def run(n, threads, extra, scene, dx=None):
-    # Enough steps for about 1e7 particle-steps (at least 3), so small cases are not all noise.
-    steps = max(3, min(200, int(1e7 // n)))
-    size = ["--dx", repr(dx)] if dx else ["--particles", str(n)]
-    cmd = [EXE, "--scene", scene, *size, "--steps", str(steps), "--warmup", "2", "--threads", str(threads)] + extra
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+def build(*, examples: tuple[str, ...] = ("perf_step",), bins: tuple[str, ...] = ("sphjet",)) -> dict[str, str]:
+    """``cargo build --release`` of the given examples and binaries; their paths by name."""
+    cmd = ["cargo", "build", "--release", "--message-format=json-render-diagnostics"]
+    cmd += [a for e in examples for a in ("--example", e)] + [a for b in bins for a in ("--bin", b)]
+    out = subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.PIPE, text=True).stdout
+    exes = {}
+    for line in out.splitlines():
+        msg = json.loads(line)
+        if msg.get("reason") == "compiler-artifact" and msg.get("executable"):
+            exes[msg["target"]["name"]] = msg["executable"]
+    missing = [n for n in (*examples, *bins) if n not in exes]
+    if missing:
+        raise RuntimeError(f"cargo build gave no executable for {missing}")
+    return exes
+
+
+def shown(cmd: list[str]) -> str:
+    """A command as the page shows it: executables under the cargo target folder by their
+    place in it (target/release/...), other paths relative to the repository."""
+    def one(arg: str) -> str:
+        if "/release/" in arg:
+            return "target/release/" + arg.split("/release/", 1)[1]
+        if arg.startswith(str(ROOT) + "/"):
+            return arg[len(str(ROOT)) + 1:]
+        return arg
+    return shlex.join(one(a) for a in cmd)
+
+
+def run_child(cmd: list[str], *, env: dict | None = None) -> tuple[str, int]:
+    """Run ``cmd`` from the repository root; its stdout and its peak resident set in KiB.
+    Raises with the command and the end of its stderr when it fails."""
+    with tempfile.TemporaryFile(mode="w+") as err:
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=err, text=True, env=env)
+        out = proc.stdout.read()
+        proc.stdout.close()
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            err.seek(0)
+            raise RuntimeError(f"{shown(cmd)} failed ({proc.returncode}): {err.read()[-2000:]}")
+    return out, usage.ru_maxrss
+
+
+def perf_step(exe: str, args: list[str]) -> dict:
+    """One run of perf_step: its JSON line, plus ``max_rss_kb`` and ``command``."""
+    cmd = [exe, *args]
+    out, rss = run_child(cmd)
     d = json.loads(out.strip().splitlines()[-1])
-    d["command"] = " ".join(["target/release/examples/perf_step"] + cmd[1:])
+    d["max_rss_kb"] = rss
+    d["command"] = shown(cmd)
     return d
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scene", default="dam-break-3d", help="built-in scene or TOML file (default dam-break-3d)")
-    ap.add_argument("--sizes", default="10000,30000,100000,300000,1000000,2000000")
-    ap.add_argument("--threads", default="1,2")
-    ap.add_argument("--per-axis", help="instead of --sizes: particles per box side, for a periodic box of side L "
-                    "(dx = L/n must divide it), e.g. 22,46,100,126 for about 10k, 100k, 1M, 2M")
-    ap.add_argument("--set", action="append", default=[], help="scene override KEY=VALUE")
-    ap.add_argument("--against", type=int, help="with --per-axis: time every size interleaved with this one")
-    ap.add_argument("--pairs", type=int, default=10, help="with --against: alternating block pairs per run")
-    ap.add_argument("--json", help="write all results here")
-    a = ap.parse_args()
-    if not os.path.exists(EXE):
-        sys.exit(f"{EXE} missing: cargo build --release --example perf_step")
-    extra = [x for kv in a.set for x in ("--set", kv)]
+def steps_for(n: int, particle_steps: float, *, lo: int = 3, hi: int = 200) -> int:
+    """Timed steps for about ``particle_steps`` particle-steps at ``n`` particles."""
+    return max(lo, min(hi, int(particle_steps // max(n, 1))))
+
+
+def box_dx(side: int) -> float:
+    """Spacing of the periodic box with ``side`` particles per edge (side**3 particles)."""
+    return BOX_SIDE / side
+
+
+def throughput(exe: str, source: list[str], threads: int, particle_steps: float, n_hint: int) -> dict:
+    """particle-steps per second of ``source`` (perf_step's scene arguments) on ``threads``."""
+    steps = steps_for(n_hint, particle_steps)
+    return perf_step(exe, [*source, "--steps", str(steps), "--warmup", "2", "--threads", str(threads)])
+
+
+def speedup(exe: str, source: list[str], threads: tuple[int, int], pairs: int) -> dict:
+    """Speed-up from threads[0] to threads[1] in one process (`perf_step --alternate`): steps
+    alternate between the two pools, each adjacent pair gives t_a / t_b; median and quartiles."""
+    a, b = threads
+    return perf_step(exe, [*source, "--steps", str(pairs), "--warmup", "1", "--alternate", f"{a},{b}"])
+
+
+def size_ratio(exe: str, side: int, against: int, threads: int, pairs: int) -> dict:
+    """Cost per particle-step of the box at ``side`` over the box at ``against``, timed in one
+    process (`perf_step --against-dx`: blocks of two steps alternate between the two sizes)."""
+    return perf_step(exe, ["--scene", BOX, "--dx", repr(box_dx(side)), "--against-dx", repr(box_dx(against)),
+                           "--steps", str(pairs), "--warmup", "1", "--threads", str(threads)])
+
+
+def size_scaling(exe: str, sides: list[int], threads: list[int], particle_steps: float, pairs: int) -> list[dict]:
+    """The periodic box (the same composition at every size) at each side and thread count:
+    perf_step's line, with ``ratio`` (cost against the middle side, one process) at the most
+    threads."""
+    ref = sides[len(sides) // 2]
     rows = []
-    if a.per_axis:
-        import tomllib
-
-        with open(a.scene, "rb") as f:
-            dom = tomllib.load(f)["domain"]
-        side = dom["max"][0] - dom["min"][0]
-        cases = [(k ** 3, side / k) for k in (int(s) for s in a.per_axis.split(","))]
-    else:
-        cases = [(int(s), None) for s in a.sizes.split(",")]
-    if a.against:
-        if not a.per_axis:
-            sys.exit("--against needs --per-axis")
-        return interleaved(a, extra, cases, side / a.against)
-    for n, dx in cases:
-        for t in [int(s) for s in a.threads.split(",")]:
-            d = run(n, t, extra, a.scene, dx)
+    for side in sides:
+        for t in threads:
+            d = throughput(exe, ["--scene", BOX, "--dx", repr(box_dx(side))], t, particle_steps, side ** 3)
+            d["side"] = side
+            if t == max(threads) and side != ref:
+                d["ratio"] = size_ratio(exe, side, ref, t, pairs)
             rows.append(d)
-            print(json.dumps(d), file=sys.stderr, flush=True)
-    print("| particles (fluid) | threads | steps | ns/particle-step (wall) | ns/particle-step (CPU) "
-          "| particle-steps/s | peak B/particle (steps) | peak B/particle (build) |")
-    print("|---|---|---|---|---|---|---|---|")
-    for d in rows:
-        print(f"| {d['n']} ({d['n_fluid']}) | {d['threads']} | {d['steps']} | {d['ns_per_particle_step']:.0f} "
-              f"| {d['cpu_ns_per_particle_step']:.0f} | {d['particle_steps_per_second']:.3g} "
-              f"| {d['step_peak_bytes_per_particle']:.0f} | {d['build_peak_bytes_per_particle']:.0f} |")
-    by = {(d["n"], d["threads"]): d for d in rows}
-    print()
-    print("| particles | 1 → 2 threads speed-up | parallel efficiency |")
-    print("|---|---|---|")
-    for (n, t), d in sorted(by.items()):
-        if t == 2 and (n, 1) in by:
-            s = by[(n, 1)]["seconds"] / d["seconds"]
-            print(f"| {n} | {s:.2f} | {100 * s / 2:.0f} % |")
-    if a.json:
-        with open(a.json, "w") as f:
-            json.dump(rows, f, indent=1)
+    return rows
 
 
-def interleaved(a, extra, cases, ref_dx):
-    rows = []
-    for n, dx in cases:
-        if abs(dx - ref_dx) < 1e-12 * ref_dx:
-            continue
-        for t in [int(s) for s in a.threads.split(",")]:
-            cmd = [EXE, "--scene", a.scene, "--dx", repr(dx), "--against-dx", repr(ref_dx), "--steps", str(a.pairs),
-                   "--warmup", "1", "--threads", str(t)] + extra
-            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-            d = json.loads(out.strip().splitlines()[-1])
-            d["command"] = " ".join(["target/release/examples/perf_step"] + cmd[1:])
-            rows.append(d)
-            print(json.dumps(d), file=sys.stderr, flush=True)
-    print("| particles | against | threads | cost ratio: median (quartiles) | ns/particle-step | steal |")
-    print("|---|---|---|---|---|---|")
-    for d in rows:
-        print(f"| {d['n'][0]} | {d['n'][1]} | {d['threads']} | {d['cost_ratio_median']:.3f} "
-              f"({d['cost_ratio_q1']:.3f}-{d['cost_ratio_q3']:.3f}) | {d['ns_per_particle_step'][0]:.0f} / "
-              f"{d['ns_per_particle_step'][1]:.0f} | {100 * d['steal_fraction']:.1f} % |")
-    if a.json:
-        with open(a.json, "w") as f:
-            json.dump(rows, f, indent=1)
-
-
-if __name__ == "__main__":
-    main()
+def median_ratio(values: list[float]) -> tuple[float, float, float]:
+    """Median, smallest and largest of ``values``."""
+    return statistics.median(values), min(values), max(values)
