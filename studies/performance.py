@@ -35,7 +35,7 @@ PAGE = ROOT / "docs" / "reports" / "performance.md"
 RECORD = ROOT / "docs" / "reports" / "performance" / "results.json"
 
 FULL = {"particles": 100_000, "box_sides": [22, 46, 100], "jets_time": 0.006, "particle_steps": 5e6,
-        "pairs": 12, "term_rounds": 3}
+        "pairs": 16, "term_rounds": 3}
 QUICK = {"particles": 10_000, "box_sides": [12, 22], "jets_time": 0.001, "particle_steps": 3e5,
          "pairs": 3, "term_rounds": 1}
 
@@ -212,14 +212,15 @@ def page(rec: dict, *, from_record: bool = False) -> list[str]:
     out += [f"What one step of the engine costs, measured by the command above in {rec['seconds'] / 60:.1f} min "
             f"after a build of {rec['build_seconds'] / 60:.1f} min "
             f"(1-minute load average {rec['load_average'][0]:.1f} at the start, {rec['load_average'][1]:.1f} at the "
-            "end). Every figure comes from the step timer `perf_step` (examples/perf_step.rs); each run's exact "
-            "command is in [performance/results.json](performance/results.json). Earlier figures and the changes "
+            "end). Every sphjet figure below comes from the step timer `perf_step` (examples/perf_step.rs); each "
+            "run's exact command is in [performance/results.json](performance/results.json). Earlier figures and the changes "
             "that moved them are in git (`git log -p -- docs/reports/performance.md`) and in CHANGELOG.md.", ""]
     if rec["quick"]:
         out += ["**A quick run** (`--quick`): tiny sizes and few steps, to check the command; not figures to quote.",
                 ""]
     out += ["## Throughput per scene", "",
-            "A run builds the scene (the jets: loads the checkpoint of `" + rec["jets_checkpoint"]["command"] + "`), "
+            "A run builds the scene (the jets: loads the checkpoint of `" + rec["jets_checkpoint"]["command"] + "`, "
+            f"a run of {rec['jets_checkpoint']['seconds']:.1f} s), "
             "takes 2 warm-up steps and times the steps that follow. Particle-steps count every particle, walls "
             "included; a growing scene is counted step by step.", "",
             "| scene | dim | particles (fluid) | h/Δx | threads | steps | particle-steps/s | ns/particle-step |",
@@ -319,10 +320,12 @@ def peer_lines(rec: dict) -> list[str]:
             at = f"{m['commit']} ({m['date']})" + ("" if then is m else f"; sphjet {then['commit']}")
             out.append(f"| {p['peer']} | {p['per']} | {f['threads']} | {peer_cell} "
                        f"| {sci_span(f['sphjet_then'])} | {span(ratio)} | {at} | {now_cells} |")
+    out.append("")
     for p in rec["peers"]:
         m = p["measured"]
-        out.append(f"- {p['peer']}, {p['case']}: {p['source']}; recorded at {m['commit']} ({m['date']}), CPU "
-                   f"{m['cpu']}; `{m['command']}`.")
+        by = f" by `{m['command']}`" if m.get("command") else ""
+        out.append(f"- {p['peer']}, {p['case']}. {p['source']}; recorded at {m['commit']} ({m['date']}){by}, "
+                   f"CPU {m['cpu']}.")
     if rec.get("pysph_measured"):
         out += ["", "PySPH measured again by this run, beside sphjet:", "",
                 "| threads | PySPH particle-steps/s | sphjet particle-steps/s | sphjet / PySPH |", "|---|---|---|---|"]
@@ -333,13 +336,15 @@ def peer_lines(rec: dict) -> list[str]:
 
 
 def write(rec: dict, *, from_record: bool = False) -> None:
-    """The record (unless it is the one read) and the page."""
+    """The record (unless it is the one read) and the page (its lines first: the header names
+    the commit, which writing the record would mark as changed)."""
+    lines = page(rec, from_record=from_record)
     if not from_record:
         RECORD.parent.mkdir(parents=True, exist_ok=True)
         tmp = RECORD.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(rec, indent=1, ensure_ascii=False) + "\n")
         tmp.replace(RECORD)
-    PAGE.write_text("\n".join(page(rec, from_record=from_record)))
+    PAGE.write_text("\n".join(lines))
 
 
 def options(argv: list[str]) -> dict:

@@ -52,12 +52,12 @@ DAM_PARTICLES = 140_608
 PEERS = [
     {
         "peer": "PySPH 1.0b2",
-        "case": "cube: 103 823 particles falling freely, WCSPH, cubic spline, h = 1.5 dx, OpenMP",
+        "case": "its cube example: 103 823 particles falling freely, WCSPH, cubic spline, h = 1.5 dx, OpenMP",
         "scene": CUBE_SCENE,
         "per": "particle",
         "measured": {"commit": "f8d0114", "date": "2026-12-12", "cpu": "2-core Intel Xeon (AVX-512, KVM)",
                      "command": "python3 studies/pysph_compare.py --steps 20 --threads 1,2 --repeat 3 (and --repeat 2)"},
-        "source": "measured in this project, side by side with sphjet in the same runs",
+        "source": "Measured in this project, each PySPH run followed by sphjet's of the same thread count",
         "figures": [
             {"threads": 1, "peer_pps": [2.41e5, 2.52e5], "sphjet_then": [1.064e6, 1.023e6]},
             {"threads": 2, "peer_pps": [4.68e5, 4.82e5], "sphjet_then": [1.861e6, 1.909e6]},
@@ -65,13 +65,13 @@ PEERS = [
     },
     {
         "peer": "DualSPHysics",
-        "case": "CaseDambreak: 68 885 particles, 46 750 of them fluid; compared per fluid particle",
+        "case": "its CaseDambreak: 68 885 particles, 46 750 of them fluid",
         "scene": DAM_SCENE,
         "per": "fluid particle",
-        "measured": {"commit": "11f013f", "date": "2026-12-12", "cpu": "not recorded",
-                     "command": "not run here: the figure the project's performance issue quoted"},
-        "source": "quoted, not measured in this project: 4.5e5 particle-steps/s over all 68 885 particles, "
-                  "3.05e5 per fluid particle (x 46 750 / 68 885)",
+        "measured": {"commit": "11f013f", "date": "2026-12-12", "cpu": "not recorded", "command": None},
+        "source": "Not measured in this project: the figure the project's performance issue quoted, "
+                  "4.5e5 particle-steps/s over all 68 885 particles, so 3.05e5 per fluid particle "
+                  "(x 46 750 / 68 885)",
         "figures": [
             {"threads": 2, "peer_pps": [3.05e5], "sphjet_then": [6.11e5, 6.83e5, 7.03e5, 7.29e5],
              "then": {"commit": "f8d0114", "date": "2026-12-12", "cpu": "2-core Intel Xeon (AVX-512, KVM)"}},

@@ -37,7 +37,7 @@ def record(quick=False):
              {"term": "XSPH", "cpu_ns": [430.0], "ratio": [1.06], "n": 99_728, "n_fluid": 21_296}]
     return {"command": "python3 -m studies.performance", "quick": quick, "commit": "abc1234", "date": "2026-12-22",
             "cpu": "AMD EPYC", "cores": 2, "options": o, "seconds": 240.0, "build_seconds": 30.0,
-            "load_average": [0.1, 1.9], "jets_checkpoint": {"command": "target/release/sphjet run impinging-jets"},
+            "load_average": [0.1, 1.9], "jets_checkpoint": {"command": "target/release/sphjet run impinging-jets", "seconds": 12.0},
             "sizes": sizes, "throughput": throughput, "speedup": speedup, "terms": terms, "peers": peers.PEERS,
             "pysph_measured": None}
 
