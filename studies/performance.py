@@ -35,9 +35,9 @@ PAGE = ROOT / "docs" / "reports" / "performance.md"
 RECORD = ROOT / "docs" / "reports" / "performance" / "results.json"
 
 FULL = {"particles": 100_000, "box_sides": [22, 46, 100], "jets_time": 0.006, "particle_steps": 5e6,
-        "pairs": 16, "term_rounds": 3}
+        "pairs": 16, "term_rounds": 3, "sigma_dx": 6.25e-5}
 QUICK = {"particles": 10_000, "box_sides": [12, 22], "jets_time": 0.001, "particle_steps": 3e5,
-         "pairs": 3, "term_rounds": 1}
+         "pairs": 3, "term_rounds": 1, "sigma_dx": 1.25e-4}
 
 # Each optional term on top of the pressure-only base (scripts/term_instructions.sh's list).
 TERM_BASE = ["--set", "terms.artificial_viscosity.enabled=false"]
@@ -111,7 +111,26 @@ def term_costs(exe: str, o: dict) -> list[dict]:
         rows.append({"term": label, "cpu_ns": [runs[k]["cpu_ns_per_particle_step"] for _, runs, _ in rounds],
                      "ratio": ratio, "command": rounds[0][1][k]["command"]})
     n = rounds[0][0]["n"], rounds[0][0]["n_fluid"]
-    return [dict(r, n=n[0], n_fluid=n[1]) for r in rows]
+    return [dict(r, n=n[0], n_fluid=n[1]) for r in rows] + [surface_tension_cost(exe, o)]
+
+
+def surface_tension_cost(exe: str, o: dict) -> dict:
+    """Surface tension's two passes (run only when sigma > 0), on the cube that relaxes to a
+    drop (laplace-3d, a quarter of its particles on the surface): sigma on against sigma = 0,
+    1 thread, rounds as for the other terms."""
+    src = ["--scene", "laplace-3d", "--dx", repr(o["sigma_dx"])]
+    n = round(1.612e-3 / o["sigma_dx"]) ** 3  # the starting cube's edge is 1.612 mm
+    steps = ["--steps", str(ps.steps_for(n, o["particle_steps"] / 10)), "--warmup", "1", "--threads", "1"]
+    ratio, cpu, first = [], [], None
+    for _ in range(o["term_rounds"]):
+        off = ps.perf_step(exe, [*src, "--set", "sigma=0", *steps])
+        on = first = ps.perf_step(exe, [*src, *steps])
+        off2 = ps.perf_step(exe, [*src, "--set", "sigma=0", *steps])
+        cpu.append(on["cpu_ns_per_particle_step"])
+        ratio.append(2 * on["cpu_ns_per_particle_step"]
+                     / (off["cpu_ns_per_particle_step"] + off2["cpu_ns_per_particle_step"]))
+    return {"term": f"surface tension (laplace-3d, {num(first['n'])} particles, against sigma = 0)",
+            "cpu_ns": cpu, "ratio": ratio, "n": first["n"], "n_fluid": first["n_fluid"], "command": first["command"]}
 
 
 def measure(o: dict, log=print) -> dict:
@@ -272,7 +291,8 @@ def page(rec: dict, *, from_record: bool = False) -> list[str]:
     rounds = o["term_rounds"]
     out += ["", "## What each optional term costs", "",
             f"The dam break (dam-break-3d) at {num(terms[0]['n'])} particles ({num(terms[0]['n_fluid'])} fluid), 1 "
-            "thread, artificial viscosity off as the pressure-only base, one term on top at a time. CPU time per "
+            "thread, artificial viscosity off as the pressure-only base, one term on top at a time (surface tension: "
+            "its own scene, a cube of water relaxing to a drop, against sigma = 0). CPU time per "
             f"particle-step; the ratio divides by the base runs of the same round ({rounds} round"
             f"{'s' if rounds > 1 else ''}: the base first and last, each term between).", "",
             "| term on top of pressure | CPU ns/particle-step | against pressure only |", "|---|---|---|"]
