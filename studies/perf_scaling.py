@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import shlex
-import statistics
 import subprocess
 import tempfile
 from pathlib import Path
@@ -118,8 +117,3 @@ def size_scaling(exe: str, sides: list[int], threads: list[int], particle_steps:
                 d["ratio"] = size_ratio(exe, side, ref, t, pairs)
             rows.append(d)
     return rows
-
-
-def median_ratio(values: list[float]) -> tuple[float, float, float]:
-    """Median, smallest and largest of ``values``."""
-    return statistics.median(values), min(values), max(values)

@@ -23,7 +23,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 from studies import perf_scaling as ps
 from studies import pysph_compare as peers
@@ -103,34 +102,33 @@ def term_costs(exe: str, o: dict) -> list[dict]:
         runs = [ps.perf_step(exe, [*src, *sets(kv), *steps]) for _, kv in TERMS]
         last = ps.perf_step(exe, [*src, *steps])
         rounds.append((first, runs, last))
-    rows = [{"term": "pressure only", "cpu_ns": [r["cpu_ns_per_particle_step"] for f, _, l in rounds for r in (f, l)],
+    cpu = "cpu_ns_per_particle_step"
+    rows = [{"term": "pressure only", "cpu_ns": [b[cpu] for a, _, z in rounds for b in (a, z)],
              "ratio": [1.0], "command": rounds[0][0]["command"]}]
     for k, (label, _) in enumerate(TERMS):
-        ratio = [runs[k]["cpu_ns_per_particle_step"] * 2
-                 / (f["cpu_ns_per_particle_step"] + l["cpu_ns_per_particle_step"]) for f, runs, l in rounds]
-        rows.append({"term": label, "cpu_ns": [runs[k]["cpu_ns_per_particle_step"] for _, runs, _ in rounds],
+        ratio = [2 * runs[k][cpu] / (a[cpu] + z[cpu]) for a, runs, z in rounds]
+        rows.append({"term": label, "cpu_ns": [runs[k][cpu] for _, runs, _ in rounds],
                      "ratio": ratio, "command": rounds[0][1][k]["command"]})
     n = rounds[0][0]["n"], rounds[0][0]["n_fluid"]
     return [dict(r, n=n[0], n_fluid=n[1]) for r in rows] + [surface_tension_cost(exe, o)]
 
 
 def surface_tension_cost(exe: str, o: dict) -> dict:
-    """Surface tension's two passes (run only when sigma > 0), on the cube that relaxes to a
-    drop (laplace-3d, a quarter of its particles on the surface): sigma on against sigma = 0,
+    """Surface tension's two passes (run only when σ > 0), on the cube that relaxes to a
+    drop (laplace-3d, a quarter of its particles on the surface): σ on against σ = 0,
     1 thread, rounds as for the other terms."""
     src = ["--scene", "laplace-3d", "--dx", repr(o["sigma_dx"])]
     n = round(1.612e-3 / o["sigma_dx"]) ** 3  # the starting cube's edge is 1.612 mm
     steps = ["--steps", str(ps.steps_for(n, o["particle_steps"] / 10)), "--warmup", "1", "--threads", "1"]
-    ratio, cpu, first = [], [], None
+    cpu, on_ns, ratio = "cpu_ns_per_particle_step", [], []
     for _ in range(o["term_rounds"]):
         off = ps.perf_step(exe, [*src, "--set", "sigma=0", *steps])
-        on = first = ps.perf_step(exe, [*src, *steps])
+        on = ps.perf_step(exe, [*src, *steps])
         off2 = ps.perf_step(exe, [*src, "--set", "sigma=0", *steps])
-        cpu.append(on["cpu_ns_per_particle_step"])
-        ratio.append(2 * on["cpu_ns_per_particle_step"]
-                     / (off["cpu_ns_per_particle_step"] + off2["cpu_ns_per_particle_step"]))
-    return {"term": f"surface tension (laplace-3d, {num(first['n'])} particles, against sigma = 0)",
-            "cpu_ns": cpu, "ratio": ratio, "n": first["n"], "n_fluid": first["n_fluid"], "command": first["command"]}
+        on_ns.append(on[cpu])
+        ratio.append(2 * on[cpu] / (off[cpu] + off2[cpu]))
+    return {"term": f"surface tension (laplace-3d, {num(on['n'])} particles, against σ = 0)",
+            "cpu_ns": on_ns, "ratio": ratio, "n": on["n"], "n_fluid": on["n_fluid"], "command": on["command"]}
 
 
 def measure(o: dict, log=print) -> dict:
@@ -292,7 +290,7 @@ def page(rec: dict, *, from_record: bool = False) -> list[str]:
     out += ["", "## What each optional term costs", "",
             f"The dam break (dam-break-3d) at {num(terms[0]['n'])} particles ({num(terms[0]['n_fluid'])} fluid), 1 "
             "thread, artificial viscosity off as the pressure-only base, one term on top at a time (surface tension: "
-            "its own scene, a cube of water relaxing to a drop, against sigma = 0). CPU time per "
+            "its own scene, a cube of water relaxing to a drop, against σ = 0). CPU time per "
             f"particle-step; the ratio divides by the base runs of the same round ({rounds} round"
             f"{'s' if rounds > 1 else ''}: the base first and last, each term between).", "",
             "| term on top of pressure | CPU ns/particle-step | against pressure only |", "|---|---|---|"]
@@ -301,7 +299,7 @@ def page(rec: dict, *, from_record: bool = False) -> list[str]:
     out += peer_lines(rec)
     out += ["", "## Rerunning", "",
             "```sh",
-            f"{COMMAND}                  # this page and its record, about 5 minutes on 2 cores",
+            f"{COMMAND}                  # this page and its record, a few minutes on 2 cores",
             f"{COMMAND} --quick          # a smoke run at tiny sizes",
             f"{COMMAND} --from-record    # the page again from results.json",
             f"{COMMAND} --pysph /tmp/pysph-venv/bin/python   # PySPH measured again beside sphjet",
@@ -371,7 +369,8 @@ def options(argv: list[str]) -> dict:
     ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes and few steps (a smoke run of the command)")
     ap.add_argument("--threads", help="thread counts, comma-separated (default 1,2)")
-    ap.add_argument("--particles", type=int, help="dam break particles (default 100000; quick 10000)")
+    ap.add_argument("--particles", type=int, help="dam break particles, for its rows and the term costs "
+                    "(default 100000; quick 10000, also the size of the peers' scenes)")
     ap.add_argument("--box-sides", help="periodic box particles per edge, comma-separated (default 22,46,100)")
     ap.add_argument("--jets-time", type=float, help="the jets are timed from this time in s (default 0.006)")
     ap.add_argument("--term-rounds", type=int, help="rounds of the term costs (default 3)")
@@ -390,6 +389,8 @@ def options(argv: list[str]) -> dict:
         o["term_rounds"] = a.term_rounds
     if any(t < 1 for t in o["threads"]):
         ap.error(f"--threads: expected counts >= 1, got {a.threads}")
+    if a.pysph and not os.path.exists(a.pysph):
+        ap.error(f"--pysph: no interpreter at {a.pysph} (studies/pysph_compare.py says how to install PySPH)")
     if any(s < 4 for s in o["box_sides"]):
         ap.error(f"--box-sides: expected sides >= 4, got {a.box_sides}")
     o["command"] = shlex.join([*COMMAND.split(), *(x for x in argv if x != "--from-record")])

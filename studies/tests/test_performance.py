@@ -18,19 +18,20 @@ def line(key, label, n, threads, *, n_fluid=None, pps=1.0e6, kb=40_000):
 
 
 def record(quick=False):
-    sides = [12, 22]
+    sides = [12, 22, 46]  # the shape of a default run: three sizes, six scenes, two thread counts
     o = dict(perf.QUICK if quick else perf.FULL, box_sides=sides, threads=[1, 2], quick=quick, pysph=None)
     sizes = []
     for s in sides:
         for t in (1, 2):
             d = line("box", "periodic box of water (fluid-box-3d)", s ** 3, t)
             d["side"] = s
-            if s == 12 and t == 2:
+            if s != 22 and t == 2:
                 d["ratio"] = {"cost_ratio_median": 1.1, "cost_ratio_q1": 1.0, "cost_ratio_q3": 1.2}
             sizes.append(d)
     throughput = [line("dam", "dam break (dam-break-3d)", 99_728, t, n_fluid=21_296) for t in (1, 2)]
     throughput += [line("cube", "PySPH's cube (pysph-cube-3d)", peers.CUBE_PARTICLES, t, pps=2.0e6) for t in (1, 2)]
-    throughput += [line("dual", "DualSPHysics' dam break", peers.DAM_PARTICLES, 2, n_fluid=46_200)]
+    throughput += [line("dual", "DualSPHysics' dam break", peers.DAM_PARTICLES, t, n_fluid=46_200) for t in (1, 2)]
+    throughput += [line(k, k, 50_000, t) for k in ("jets", "box", "dual13") for t in (1, 2)]
     speedup = [{"key": "dam", "label": "dam break (dam-break-3d)", "n": 99_728, "threads": [1, 2], "pairs": 12,
                 "speedup_median": 1.8, "speedup_q1": 1.7, "speedup_q3": 1.9, "efficiency_median": 0.9}]
     terms = [{"term": "pressure only", "cpu_ns": [400.0, 410.0], "ratio": [1.0], "n": 99_728, "n_fluid": 21_296},
@@ -109,7 +110,8 @@ def test_from_record_rewrites_the_page_and_keeps_the_record(tmp_path, monkeypatc
     assert lines[3] == "> Figures measured at commit abc1234, 2026-12-22, CPU AMD EPYC, 2 cores."
 
 
-@pytest.mark.parametrize("argv, field", [(["--threads", "0,2"], "--threads"), (["--box-sides", "2,46"], "--box-sides")])
+@pytest.mark.parametrize("argv, field", [(["--threads", "0,2"], "--threads"), (["--box-sides", "2,46"], "--box-sides"),
+                                         (["--pysph", "/nonexistent/python"], "--pysph")])
 def test_bad_options_name_the_option(argv, field, capsys):
     with pytest.raises(SystemExit):
         perf.options(argv)
