@@ -1,5 +1,5 @@
 //! Times `step()` of a scene at a chosen particle count and reports peak memory; one JSON line
-//! on stdout. Used by `studies/perf_scaling.py` and `studies/pysph_compare.py`.
+//! on stdout. Used by `python3 -m studies.performance` (studies/perf_scaling.py).
 //!
 //! ```text
 //! cargo run --release --example perf_step -- [--scene dam-break-3d] [--particles 100000 | --dx DX]
