@@ -141,6 +141,7 @@ def test_a_bad_override_is_one_failed_row_and_the_others_complete(client, tmp_pa
     assert df["diagnostics.kinetic_energy"].iloc[[0, 2]].notna().all() and pd.isna(df["diagnostics.kinetic_energy"].iloc[1])
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_run_still_ends_with_every_run_completed_and_identical(client, tmp_path):
     # Runs of several seconds each (0.6 s of flow at dx = 5 mm), checkpointed every 0.02 s.
     spec = {"scene": SCENE, "set": {"t_end": 0.6, "dx": 0.005}, "grid": {"p0_factor": [50, 100]}, "collect": COLLECT}
@@ -203,6 +204,7 @@ def sphjet_cmd(*args):
     return [sys.executable, "-m", "sphjet.cli", *args]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("to", ["group", "client"])
 def test_ctrl_c_stops_cleanly_with_checkpoints_and_a_rerun_completes(tmp_path, to):
     spec = sweep_file(tmp_path, 0.6)
@@ -237,6 +239,7 @@ def test_ctrl_c_stops_cleanly_with_checkpoints_and_a_rerun_completes(tmp_path, t
         assert ": resume" in (f / "sweep.log").read_text()
 
 
+@pytest.mark.slow
 def test_a_separately_started_scheduler_gives_the_local_clusters_table(tmp_path):
     spec = sweep_file(tmp_path, 0.1)
     local = subprocess.run(sphjet_cmd("sweep", str(spec), "--out", str(tmp_path / "local"), "--workers", "2"), capture_output=True, text=True, timeout=300)
@@ -268,6 +271,7 @@ def test_a_separately_started_scheduler_gives_the_local_clusters_table(tmp_path)
     pd.testing.assert_frame_equal(a, b)
 
 
+@pytest.mark.slow
 def test_validate_on_workers_gives_the_serial_errors(tmp_path):
     args = ["validate", "poiseuille", "hydrostatic", "--quick"]
     serial = subprocess.run(sphjet_cmd(*args, "--out", str(tmp_path / "serial")), capture_output=True, text=True, timeout=300)

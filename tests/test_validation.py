@@ -38,6 +38,7 @@ def finer(records, case):
     return recs
 
 
+@pytest.mark.slow
 def test_quick_run_writes_records_plots_and_orders(quick):
     out, records, summary = quick
     assert {r["case"] for r in records} == set(validation.CASES)
@@ -55,6 +56,7 @@ def test_quick_run_writes_records_plots_and_orders(quick):
         assert len(case.ladder) >= 3 and all(b / a >= 1.5 for a, b in zip(case.ladder, case.ladder[1:])), name
 
 
+@pytest.mark.slow
 def test_report_of_the_quick_run(quick):
     out, records, summary = quick
     lines = (out / "report.md").read_text().splitlines()
@@ -108,6 +110,7 @@ def test_python_dash_m_runs_the_same_command(tmp_path):
     assert "unknown case no-such-case" in r.stderr
 
 
+@pytest.mark.slow
 def test_poiseuille(quick):
     # Measured: 1.04 % (max over t = 0.0225 ... steady) at 20 across, order 1.8 from 10 to 20.
     # A viscous term off by a factor 2 or walls moved by Δx/2 (5 % of u_max at 20 across)
@@ -117,6 +120,7 @@ def test_poiseuille(quick):
     assert quick[2]["cases"]["poiseuille"]["order"] >= 1.0
 
 
+@pytest.mark.slow
 def test_couette(quick):
     # Measured: 0.93 % at 20 across, order 2.0. A moving wall that did not drag the fluid
     # (no-slip velocity 2 v_w − v_f lost) would be ~100 % off; viscosity off by 2: > 20 %.
@@ -125,6 +129,7 @@ def test_couette(quick):
     assert quick[2]["cases"]["couette"]["order"] >= 1.0
 
 
+@pytest.mark.slow
 def test_taylor_green_decay(quick):
     # With the scene's particle shifting and δ-SPH, measured at 50²: KE error 0.44 % at t = 2
     # and 0.5 % at t = 0.1. Without shifting the vortex is lost (KE error 99.7 % at t = 2); a
@@ -136,6 +141,7 @@ def test_taylor_green_decay(quick):
     assert fine["errors"]["KE at t=2"] <= 0.01, fine["errors"]
 
 
+@pytest.mark.slow
 def test_hydrostatic(quick):
     # Measured: RMS pressure error 0.61 % of ρ0 g H at 20 across (t = 1 s), max speed 0.1 % of
     # sqrt(gH). The issue's 1 % bound holds at this rung; dropping the g·Σρ x W term of the wall
@@ -145,6 +151,7 @@ def test_hydrostatic(quick):
     assert fine["errors"]["max speed / sqrt(gH)"] <= 0.01, fine["errors"]
 
 
+@pytest.mark.slow
 def test_dam_break_front(quick):
     # Measured: 13 % ahead of Koshizuka & Oka at worst (T ≤ 2.5) at 20 across; the computed
     # front converges ahead of both experiments (docs/reports/validation.md: the issue's 5 % bound is
@@ -156,6 +163,7 @@ def test_dam_break_front(quick):
     assert fine["errors"]["M&M 1952 a=2.25in"] <= 0.20, fine["errors"]
 
 
+@pytest.mark.slow
 def test_power_law_shear_thinning(quick):
     # Measured: 2.2 % at 20 across (n = 0.5, steady at t = 2 s), order 1.9. The shear-rate
     # convention without the ½ (the paper's) would scale u by 2^0.5: 41 %; a Newtonian fluid
@@ -164,6 +172,7 @@ def test_power_law_shear_thinning(quick):
     assert fine["error"] <= 0.04, fine["errors"]
 
 
+@pytest.mark.slow
 def test_power_law_shear_thickening(quick):
     # Measured: 0.81 % at 20 across (n = 1.5). The paper's shear-rate convention would scale u
     # by 2^(-1/6): 11 %. The issue's own bound, 2 %, already holds at this rung.
@@ -171,6 +180,7 @@ def test_power_law_shear_thickening(quick):
     assert fine["error"] <= 0.02, fine["errors"]
 
 
+@pytest.mark.slow
 def test_laplace_pressure_2d(quick):
     # Measured: 2.8 % at R = 15 Δx (the drop started as a square, pressure averaged over
     # 20-30 ms), 4.1 % at 10. A surface delta left unnormalised (the colour gradient's ½)
@@ -181,6 +191,7 @@ def test_laplace_pressure_2d(quick):
     assert fine["error"] < coarse["error"]
 
 
+@pytest.mark.slow
 def test_laplace_pressure_3d(quick):
     # Measured with the scene's Wendland C2 at h = 1.75 Δx: 11.3 % at R = 6 Δx, 56 % at 4
     # (docs/reports/validation.md: 5.4 % at 10, 3.1 % at 16). 30 % still catches the factor 2 of a
@@ -190,6 +201,7 @@ def test_laplace_pressure_3d(quick):
     assert fine["error"] < coarse["error"]
 
 
+@pytest.mark.slow
 def test_drop_oscillation_2d(quick):
     # Measured against the viscous drop's exact mode (649.5 rad/s, 68.4 /s): ω within 0.9 % at
     # R = 15 Δx, 0.4 % at 10; σ off by a factor 2 moves ω by 41 %, ρ taken as 2ρ0 by 29 %. The
@@ -201,6 +213,7 @@ def test_drop_oscillation_2d(quick):
     assert fine["errors"]["damping rate"] <= 0.5, fine["errors"]
 
 
+@pytest.mark.slow
 def test_drop_oscillation_3d(quick):
     # Measured with the scene's Wendland C2 at h = 1.75 Δx: ω 2.7 % above the exact mode's at
     # R = 6 Δx (4.2 % at 4, a drop of 273 particles; with the cubic spline at 1.3 Δx, whose
@@ -210,6 +223,7 @@ def test_drop_oscillation_3d(quick):
     assert fine["status"] == "ok" and fine["error"] <= 0.06, fine["errors"]
 
 
+@pytest.mark.slow
 def test_rayleigh_plateau_growth_and_pinch_off(quick):
     # Measured at R = 6 Δx with Monaghan-Cleary's operator (the scene's): at kR = 0.7 s within
     # 0.5 % of Rayleigh's rate, pinch-off at 16.5 ms, the largest piece 0.98 of one wavelength's
@@ -225,6 +239,7 @@ def test_rayleigh_plateau_growth_and_pinch_off(quick):
     assert fine["pinch_off_time"] is not None and fine["growth_rate"] > 0, fine["errors"]
 
 
+@pytest.mark.slow
 def test_sheet_retraction_2d(quick):
     # Measured: the rims' centroids retract at 0.922 and 0.935 of sqrt(2σ/(ρe)) at e = 8 and
     # 12 Δx (tips 0.80-0.84). V ∝ sqrt(σ): σ off by a factor 1.5 would move the speed by 22 %; a
@@ -289,6 +304,7 @@ def test_viscous_drop_mode():
     assert root == pytest.approx(creeping, rel=1e-4)
 
 
+@pytest.mark.slow
 def test_strict_turns_a_missed_bound_into_exit_status_1(quick, capsys):
     """Without --strict a missed bound is reported and the status is 0; with it, 1, naming the case."""
     _, _, summary, _ = quick

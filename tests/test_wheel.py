@@ -67,6 +67,19 @@ def test_wheel_ships_the_reference_data(wheel):
     assert len(list(DATA.glob("*.csv"))) == 3
 
 
+def test_wheel_holds_the_package_not_the_laboratory(wheel):
+    # The studies and the repository's page writers stay in the checkout (issue 38); the sweeps'
+    # packages are an extra, not a requirement of `pip install sphjet`.
+    names = zipfile.ZipFile(wheel).namelist()
+    assert not [n for n in names if n.startswith("studies/") or "validation_page" in n or "/tests/" in n], names
+    assert {n.split("/")[0] for n in names} <= {"sphjet", f"{wheel.name.split('-')[0]}-{wheel.name.split('-')[1]}.dist-info"}, names
+    (meta,) = [n for n in names if n.endswith(".dist-info/METADATA")]
+    requires = [line for line in zipfile.ZipFile(wheel).read(meta).decode().splitlines() if line.startswith("Requires-Dist:")]
+    core = [r for r in requires if "extra ==" not in r]
+    assert core and not [r for r in core if any(p in r for p in ("dask", "distributed", "pandas", "pyarrow"))], core
+    assert any("dask" in r and "extra == 'sweeps'" in r.replace('"', "'") for r in requires), requires
+
+
 def test_installed_package_is_the_wheel_not_the_checkout(installed, tmp_path):
     python, _, env = installed
     r = subprocess.run([str(python), "-c", "import sphjet.validation as v; print(v.__file__)"], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)

@@ -191,6 +191,7 @@ impl Rng {
 }
 
 #[test]
+#[ignore = "slow tier (9 s on 2 cores): cargo test -- --ignored"]
 fn mutated_checkpoints_are_refused_without_panics() {
     let (path, bytes) = saved_file("fuzz");
     let mut rng = Rng(0x5eed_cafe);

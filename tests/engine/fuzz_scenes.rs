@@ -11,8 +11,8 @@
 //! (default 30 000), `SPHJET_FUZZ_SEED` the seed.
 //!
 //! ```sh
-//! cargo test --release --test fuzz_scenes -- --nocapture
-//! SPHJET_FUZZ_CASES=300000 SPHJET_FUZZ_SEED=7 cargo test --release --test fuzz_scenes -- --nocapture
+//! cargo test --test engine fuzz_scenes:: -- --include-ignored --nocapture
+//! SPHJET_FUZZ_CASES=300000 SPHJET_FUZZ_SEED=7 cargo test --test engine fuzz_scenes:: -- --include-ignored --nocapture
 //! ```
 
 use sphjet::scene::{Scene, ALIASES, BUILTIN};
@@ -821,6 +821,7 @@ fn env_u64(name: &str, default: u64) -> u64 {
 }
 
 #[test]
+#[ignore = "slow tier (100 s on 2 cores): cargo test -- --ignored"]
 fn mutated_scenes_give_a_scene_or_a_clear_error() {
     let cases = env_u64("SPHJET_FUZZ_CASES", 30_000);
     let seed = env_u64("SPHJET_FUZZ_SEED", 2024);

@@ -6,6 +6,7 @@ use sphjet::particles::Kind;
 use sphjet::Simulation;
 
 #[test]
+#[ignore = "slow tier (18 s on 2 cores): cargo test -- --ignored"]
 fn pressure_gradient_and_spurious_velocity_after_settling() {
     let mut sim = Simulation::<2>::from_scene("hydrostatic-2d", &[]).expect("build hydrostatic-2d");
     let t_end = sim.scene.time.t_end;

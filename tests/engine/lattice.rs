@@ -166,6 +166,7 @@ fn a_pressurised_lattice_carries_a_shear_wave_2d() {
 }
 
 #[test]
+#[ignore = "slow tier (12 s on 2 cores): cargo test -- --ignored"]
 fn a_pressurised_lattice_carries_a_shear_wave_3d() {
     check_wave::<3>(10, false);
     check_wave::<3>(10, true);

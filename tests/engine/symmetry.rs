@@ -299,6 +299,7 @@ fn a_run_with_planes_is_bit_identical_for_1_and_3_threads() {
 /// The built-in 3-D dam break as its half across the tank's width (`--set symmetry=z`: the
 /// plane through the domain's centre, z = 0.073 m, with the block cut there).
 #[test]
+#[ignore = "slow tier (7 s on 2 cores): cargo test -- --ignored"]
 fn the_3d_dam_break_matches_its_half_across_the_width() {
     let set = |extra: &[(&str, &str)]| -> Vec<(String, String)> {
         [("dx", "0.0146")].iter().chain(extra).map(|(k, v)| (k.to_string(), v.to_string())).collect()

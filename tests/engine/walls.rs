@@ -9,6 +9,7 @@ use sphjet::Simulation;
 /// overturning): every fluid particle stays strictly inside the first wall layer, whose
 /// centres sit at x = −dx/2, x = 0.584 + dx/2 and y = −dx/2.
 #[test]
+#[ignore = "slow tier (55 s on 2 cores): cargo test -- --ignored"]
 fn dam_break_fluid_stays_inside_the_tank() {
     let mut sim = Simulation::<2>::from_scene("dam-break-2d", &[]).expect("build dam-break-2d");
     let dx = sim.scene.dx;
