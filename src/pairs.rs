@@ -77,13 +77,13 @@ pub fn force_pass_pairs<K: Kernel, T: TermSet, const D: usize>(
     });
 }
 
-struct Outputs<const D: usize> {
-    a: SharedMut<Vector<D>>,
-    drho: SharedMut<f64>,
-    drift: SharedMut<Vector<D>>,
+struct Outputs<'a, const D: usize> {
+    a: SharedMut<'a, Vector<D>>,
+    drho: SharedMut<'a, f64>,
+    drift: SharedMut<'a, Vector<D>>,
 }
 
-impl<const D: usize> Outputs<D> {
+impl<const D: usize> Outputs<'_, D> {
     /// Adds `r` to particle `k`'s outputs.
     ///
     /// # Safety
@@ -103,7 +103,7 @@ impl<const D: usize> Outputs<D> {
 /// The arguments of [`particle_pairs`]: the pass's inputs and outputs, particle i and a
 /// scratch cell list.
 type PairArgs<'a, K, const D: usize> =
-    (&'a PairConstants<D>, K, &'a Grid<D>, &'a Particles<D>, usize, &'a [u32], &'a mut NeighbourCells, &'a Outputs<D>);
+    (&'a PairConstants<D>, K, &'a Grid<D>, &'a Particles<D>, usize, &'a [u32], &'a mut NeighbourCells, &'a Outputs<'a, D>);
 
 /// The pairs (i, j > i) of a real particle i: i's terms summed here and added once, j's added
 /// pair by pair (none to a mirror image j). `FLUID_I` is whether i is fluid, `PLANES` whether
@@ -143,8 +143,8 @@ unsafe fn particle_pairs<K: Kernel, T: TermSet, const D: usize, const FLUID_I: b
 }
 
 /// One pair (i, j > i) of [`particle_pairs`], j's kind known: its terms added to i's sum
-/// (`FLUID_I`) and to j's outputs (`FLUID_J`, and `add_j`: false for a ghost j whose terms
-/// its source gets from the twin pair).
+/// (`FLUID_I`) and to j's outputs (`FLUID_J`, and `add_j`: false for a mirror image j, whose
+/// side of the pair is never computed: an image's rates would be discarded).
 ///
 /// # Safety
 /// As [`particle_pairs`], for j.
@@ -159,7 +159,7 @@ unsafe fn pair_terms<K: Kernel, T: TermSet, const D: usize, const FLUID_I: bool,
     j: usize,
     xij: Vector<D>,
     r2: f64,
-    out: &Outputs<D>,
+    out: &Outputs<'_, D>,
     add_j: bool,
 ) {
     let side_j = terms::Side { fluid: FLUID_J, ..inputs.side::<T>(c, j) };

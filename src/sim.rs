@@ -1,9 +1,14 @@
 //! `Simulation<D>`: the state of one run and the step, in the order data flows through it:
 //!
 //! ```text
-//! kick ½Δt (v, ρ) → drift Δt (x, with XSPH and shifting) → predict v, ρ at t+Δt
-//!   → grid rebuild + reorder → EOS → walls → viscosity → fused force pass → shifting
-//!   → kick ½Δt → next Δt from all active limits → guards
+//! gauges due in this step sampled at t
+//!   → kick ½Δt (v, ρ) → drift Δt (x, with XSPH and shifting; reflected at symmetry planes,
+//!     wrapped on periodic axes) → predict v, ρ at t+Δt
+//!   → probe crossings → nozzles release, outflow removes
+//!   → evaluate: mirror images added → grid rebuild + reorder → EOS → walls → viscosity
+//!     → pair force pass → shifting → surface tension → mirror images removed
+//!   → kick ½Δt → guards (finite, in the domain, pairing) → gauges sampled at t+Δt
+//!   → next Δt from all active limits → guard on Δt
 //! ```
 //!
 //! The integrator is kick-drift-kick leapfrog with one rate evaluation per step; the
