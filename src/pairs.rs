@@ -102,8 +102,16 @@ impl<const D: usize> Outputs<'_, D> {
 
 /// The arguments of [`particle_pairs`]: the pass's inputs and outputs, particle i and a
 /// scratch cell list.
-type PairArgs<'a, K, const D: usize> =
-    (&'a PairConstants<D>, K, &'a Grid<D>, &'a Particles<D>, usize, &'a [u32], &'a mut NeighbourCells, &'a Outputs<'a, D>);
+type PairArgs<'a, K, const D: usize> = (
+    &'a PairConstants<D>,
+    K,
+    &'a Grid<D>,
+    &'a Particles<D>,
+    usize,
+    &'a [u32],
+    &'a mut NeighbourCells,
+    &'a Outputs<'a, D>,
+);
 
 /// The pairs (i, j > i) of a real particle i: i's terms summed here and added once, j's added
 /// pair by pair (none to a mirror image j). `FLUID_I` is whether i is fluid, `PLANES` whether
