@@ -33,6 +33,9 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Print docs/scene-file.md, the scene file's reference, from the schema.
+    #[command(name = "scene-reference", hide = true)]
+    SceneReference,
     /// Run the validation cases against their references (run by the `sphjet` console script
     /// of the Python package; `sphjet validate --help` lists its options).
     #[command(disable_help_flag = true)]
@@ -134,6 +137,10 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Show { scene, set } => {
             let s = load_scene(&scene, &parse_overrides(&set)?)?;
             let _ = write!(std::io::stdout(), "{}", s.to_toml());
+            Ok(())
+        }
+        Command::SceneReference => {
+            let _ = write!(std::io::stdout(), "{}", crate::scene::reference::markdown());
             Ok(())
         }
         Command::Validate { .. } => Err(Error::input(

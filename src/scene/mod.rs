@@ -14,6 +14,7 @@
 
 mod load;
 mod overrides;
+pub mod reference;
 
 mod schema;
 mod validate;

@@ -45,15 +45,17 @@ fn is_false(b: &bool) -> bool {
 pub struct Scene {
     /// Short name, used for the output folder.
     pub name: String,
+    /// One line about the scene (`sphjet scenes` lists it).
     #[serde(default)]
     pub description: String,
-    /// 2 or 3.
+    /// The number of space dimensions, 2 or 3.
     pub dim: usize,
     /// Initial particle spacing Δx (m).
     pub dx: f64,
     /// Smoothing length over spacing, h/Δx.
     #[serde(default = "d_h_over_dx")]
     pub h_over_dx: f64,
+    /// The smoothing kernel: the cubic spline or the Wendland C2, both with support 2h.
     #[serde(default = "d_kernel")]
     pub kernel: KernelKind,
     /// Body force per unit mass (m/s²), `dim` components; zero when absent.
@@ -106,7 +108,9 @@ pub struct Scene {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SymmetryPlane {
+    /// The axis the plane is normal to.
     pub axis: String,
+    /// Where the plane cuts that axis (m): a face of the domain.
     pub position: f64,
 }
 
@@ -142,6 +146,7 @@ pub enum GaugeKind {
 pub struct GaugeSpec {
     /// Column prefix in gauges.csv (`NAME.pressure`, `NAME.elevation`).
     pub name: String,
+    /// What the gauge measures.
     pub kind: GaugeKind,
     /// The point (kind = "point") or a point of the vertical line (kind = "elevation").
     pub position: Vec<f64>,
@@ -173,10 +178,12 @@ pub struct Nozzle {
     pub centre: Vec<f64>,
     /// Jet direction (normalised here).
     pub direction: Vec<f64>,
+    /// Diameter of the exit disk (3-D) or width of the slot (2-D) (m).
     pub diameter: f64,
     /// Mean jet speed (m/s); `jet_speed` when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
+    /// The speed profile over the exit cross-section.
     #[serde(default = "d_profile")]
     pub profile: Profile,
     /// Buffer thickness in layers upstream of the exit plane; by default the kernel support + 1.
@@ -198,15 +205,18 @@ pub enum OutflowShape {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Outflow {
+    /// The region's shape.
     pub shape: OutflowShape,
     /// Sphere: centre and radius.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub centre: Vec<f64>,
+    /// Sphere: the radius (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     /// Box: min and max corners.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub min: Vec<f64>,
+    /// Box: the max corner (m).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub max: Vec<f64>,
 }
@@ -217,8 +227,11 @@ pub struct Outflow {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Probes {
+    /// The point the sheet spreads from, the centre of the probe spheres (m).
     pub centre: Vec<f64>,
+    /// A fluid particle that comes this close to the centre is post-impingement (m).
     pub impingement_radius: f64,
+    /// Radii of the probe spheres (m).
     pub radii: Vec<f64>,
 }
 
@@ -226,7 +239,9 @@ pub struct Probes {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Domain {
+    /// The domain's min corner (m).
     pub min: Vec<f64>,
+    /// The domain's max corner (m).
     pub max: Vec<f64>,
     /// One flag per axis; all false when absent.
     #[serde(default)]
@@ -249,6 +264,7 @@ pub enum PowerLawMode {
     Limiting,
 }
 
+/// The liquid's properties.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Fluid {
@@ -257,6 +273,7 @@ pub struct Fluid {
     /// Newtonian dynamic viscosity η (Pa·s); 0 for an inviscid fluid.
     #[serde(default)]
     pub viscosity: f64,
+    /// Constant viscosity (`viscosity`) or a power law (`[fluid.power_law]`).
     #[serde(default = "d_rheology")]
     pub rheology: Rheology,
     /// Power-law parameters; required when rheology = "power-law".
@@ -280,8 +297,11 @@ pub struct PowerLaw {
     pub consistency: f64,
     /// Flow index n (< 1 shear-thinning, > 1 shear-thickening).
     pub flow_index: f64,
+    /// Lower clamp of the power-law viscosity η (Pa·s).
     pub viscosity_min: f64,
+    /// Upper clamp of the power-law viscosity η (Pa·s).
     pub viscosity_max: f64,
+    /// How the viscosity follows the shear rate.
     #[serde(default = "d_pl_mode")]
     pub mode: PowerLawMode,
     /// The constant viscosity used when mode = "limiting" (Pa·s).
@@ -305,10 +325,12 @@ pub struct EosSpec {
     /// Reference sound speed (m/s), instead of v_ref and p0_factor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c0: Option<f64>,
+    /// Exponent γ of the Tait equation p = P0 ((ρ/ρ0)^γ − 1).
     #[serde(default = "d_gamma")]
     pub gamma: f64,
 }
 
+/// The terms the equations carry beside pressure and gravity, and their coefficients.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Terms {
@@ -381,6 +403,7 @@ impl ViscousForm {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Shifting {
+    /// Whether the fluid particles are shifted.
     #[serde(default)]
     pub enabled: bool,
     /// A; Sun et al. (2017) use CFL·Ma·(2h)² per step, which is A = 4 at the acoustic Δt.
@@ -424,6 +447,7 @@ pub enum ShiftFreeSurface {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DensityDiffusion {
+    /// Whether the continuity equation carries the diffusion term.
     #[serde(default)]
     pub enabled: bool,
     /// δ; 0.1 is the customary value.
@@ -443,10 +467,13 @@ impl Default for DensityDiffusion {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ArtificialViscosity {
+    /// Whether the pressure bracket carries Π_ij.
     #[serde(default)]
     pub enabled: bool,
+    /// α: Π_ij = (−α c̄ μ + β μ²)/ρ̄ with μ = h v_ij·x_ij/(r² + 0.01h²), for approaching pairs.
     #[serde(default = "d_alpha")]
     pub alpha: f64,
+    /// β, the coefficient of Π_ij's quadratic term (see alpha).
     #[serde(default)]
     pub beta: f64,
 }
@@ -470,6 +497,7 @@ pub enum StressPreset {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ArtificialStress {
+    /// The coefficients λ1, λ2, n_s; `"off"` leaves the term out.
     #[serde(default = "d_preset")]
     pub preset: StressPreset,
     /// Factor for negative pressure (tension).
@@ -506,8 +534,10 @@ impl ArtificialStress {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Xsph {
+    /// Whether the drift carries the XSPH correction.
     #[serde(default)]
     pub enabled: bool,
+    /// ε: the drift is v + ε Σ_j m_j (v_j − v_i) W_ij / ρ̄_ij.
     #[serde(default = "d_xsph_eps")]
     pub epsilon: f64,
 }
@@ -517,6 +547,7 @@ impl Default for Xsph {
     }
 }
 
+/// The end time, the factors of the time-step limits and the output clock.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TimeSpec {
@@ -578,6 +609,7 @@ pub enum Slip {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WallSettings {
+    /// The walls' condition on the fluid's velocity.
     #[serde(default = "d_slip")]
     pub slip: Slip,
     /// Wall thickness in particle layers; by default enough to cover the kernel support.
@@ -615,9 +647,11 @@ pub enum Shape {
     Box,
     /// The ellipse (2-D) or ellipsoid (3-D) inscribed in the box: a drop.
     Ellipsoid,
-    /// The (elliptic) cylinder inscribed in the box along x, y or z (3-D): a jet or a column.
+    /// The (elliptic) cylinder inscribed in the box along x (3-D): a jet or a column.
     CylinderX,
+    /// The (elliptic) cylinder inscribed in the box along y (3-D).
     CylinderY,
+    /// The (elliptic) cylinder inscribed in the box along z (3-D).
     CylinderZ,
     /// The sphere inscribed in a cubic box (3-D).
     Sphere,
@@ -651,6 +685,7 @@ pub struct FluidBlock {
     /// The box [min, max] (absent for a mesh block, whose extent is the mesh's).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub min: Vec<f64>,
+    /// The box's max corner (m).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub max: Vec<f64>,
     /// A closed surface mesh (any format meshio reads; a path relative to the scene file):
@@ -658,10 +693,13 @@ pub struct FluidBlock {
     /// package (`sphjet.geometry`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<String>,
+    /// The region of the box the particles fill.
     #[serde(default = "d_shape", skip_serializing_if = "is_box")]
     pub shape: Shape,
+    /// Uniform initial velocity (m/s); zero when absent.
     #[serde(default)]
     pub velocity: Vec<f64>,
+    /// The initial velocity and density field.
     #[serde(default = "d_initial")]
     pub initial: Initial,
     /// Peak speed U of the Taylor-Green initial field.
@@ -748,6 +786,7 @@ pub struct WallBox {
     /// The fluid-side box [min, max] (absent for a mesh wall).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub min: Vec<f64>,
+    /// The fluid-side box's max corner (m).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub max: Vec<f64>,
     /// A closed surface mesh (as for blocks): wall particles fill `walls.layers` spacings of
@@ -758,6 +797,7 @@ pub struct WallBox {
     /// "outside" (the mesh bounds the fluid's region, a container).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solid: Option<MeshSide>,
+    /// The sides of the box that get a wall: `-x`, `+x`, `-y`, `+y`, `-z`, `+z` (all non-periodic sides when absent).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub sides: Vec<String>,
     /// Constant wall velocity (m/s), e.g. the moving lid of a Couette flow.

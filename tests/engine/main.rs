@@ -18,6 +18,7 @@ mod layout;
 mod neighbors;
 mod pairs;
 mod run;
+mod scene_reference;
 mod shifting;
 mod surface_tension;
 mod symmetry;
