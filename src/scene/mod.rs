@@ -5,17 +5,16 @@
 //! error names the dotted key and what was expected. `--set KEY=VALUE` overrides edit the
 //! parsed TOML tree before it is checked, so they go through exactly the same validation.
 //!
-//! - [`schema`]: the tables and keys, with their defaults;
-//! - [`overrides`]: `--set` overrides, the short names ([`ALIASES`]) and the `symmetry`
+//! - `schema`: the tables and keys, with their defaults;
+//! - `overrides`: `--set` overrides, the short names ([`ALIASES`]) and the `symmetry`
 //!   string shortcut;
-//! - [`load`]: built-in scenes, files, and parsing into a [`Scene`];
-//! - [`validate`]: the checks, table by table;
+//! - `load`: built-in scenes, files, and parsing into a [`Scene`];
+//! - `validate`: the checks, table by table;
 //! - [`reference`]: docs/scene-file.md, generated from the schema and the checks' bounds.
 
 mod load;
 mod overrides;
 pub mod reference;
-
 mod schema;
 mod validate;
 

@@ -81,8 +81,8 @@ pub struct Scene {
     /// Speed of every nozzle that states none, and the default eos.v_ref (m/s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jet_speed: Option<f64>,
-    /// The Weber number on the jet radius, We = ρ0 V² R_j / σ: when given, it sets jet_speed
-    /// (see [`Scene::resolve_weber`]).
+    /// The Weber number on the jet radius, We = ρ0 V² R_j / σ: when given, it sets jet_speed to
+    /// V = sqrt(We σ / (ρ0 R_j)), R_j half the nozzles' common diameter (`Scene::resolve_weber`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weber: Option<f64>,
     /// Inflow nozzles, `[[nozzle]]` in TOML.
@@ -98,7 +98,7 @@ pub struct Scene {
     #[serde(default, rename = "gauge", skip_serializing_if = "Vec::is_empty")]
     pub gauges: Vec<GaugeSpec>,
     /// Mirror planes on faces of the domain, `[[symmetry]]` in TOML (see `symmetry`); the
-    /// string form `symmetry = "yz"` is expanded by [`expand_symmetry_shortcut`].
+    /// string form `symmetry = "yz"` is expanded by `overrides::expand_symmetry_shortcut`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub symmetry: Vec<SymmetryPlane>,
 }
