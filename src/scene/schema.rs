@@ -706,7 +706,7 @@ pub struct FluidBlock {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
     /// A linear velocity field added to `velocity`: v += G (x − c), G given row by row
-    /// (G[a][b] = ∂v_a/∂x_b, 1/s), c = `velocity_centre`.
+    /// (`G[a][b]` = ∂v_a/∂x_b, 1/s), c = `velocity_centre`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub velocity_gradient: Vec<Vec<f64>>,
     /// A rigid rotation added to `velocity`: v += ω × (x − c), ω in rad/s (one component in
