@@ -66,7 +66,7 @@ pub const KEYS: &[(&str, &str, Bound)] = &[
     ("fluid.power_law.limiting_viscosity", "Pa·s", Bound::Rule("> 0; given when mode = \"limiting\", and only then")),
     ("fluid.surface_tension", "N/m", NON_NEGATIVE),
     ("eos.p0_factor", "", POSITIVE),
-    ("eos.v_ref", "m/s", Bound::Rule("> 0; a scene states exactly one of eos.v_ref (or jet_speed) and eos.c0")),
+    ("eos.v_ref", "m/s", Bound::Rule("> 0; not with eos.c0; without either, jet_speed must be given")),
     ("eos.c0", "m/s", Bound::Rule("> 0; not with eos.v_ref")),
     ("eos.gamma", "", Bound::Range { lo: 1.0, lo_in: false, hi: f64::INFINITY, hi_in: false }),
     ("terms.laminar_viscosity", "", Bound::Any),
