@@ -215,6 +215,7 @@ def test_short_low_resolution_run_of_the_scene(run_cli, tmp_path):
     assert (out / "spray.png").stat().st_size > 10_000 and spray["picture"] == "spray.png"
 
 
+@pytest.mark.slow
 def test_closed_rim_jets_report_their_sheet_against_taylor(run_cli, tmp_path):
     # A coarse, short run with surface tension (R_j/Δx = 2.5): the measures exist and carry
     # the scene's Weber number; their values are docs/reports/spray.md's business (finer, longer runs).
@@ -258,6 +259,7 @@ def test_post_processing_reads_each_frame_once(tmp_path, monkeypatch):
     assert sorted(reads) == frames
 
 
+@pytest.mark.slow
 def test_unequal_jets_sheet_follows_momentum_balance(run_cli, tmp_path):
     # Jet speeds 4.7 and 3.3 m/s: momentum balance turns the sheet by about 11° toward the
     # weaker jet's side; the fitted sheet plane (its geometry) must follow within 3°.

@@ -111,6 +111,7 @@ def alone(overrides, out):
     return json.loads((Path(out) / "summary.json").read_text())
 
 
+@pytest.mark.slow
 def test_a_2x2_grid_gives_4_completed_rows_and_a_rerun_skips_them(client, tmp_path, capsys):
     spec = grid_spec(dx=[0.01, 0.008], p0_factor=[50, 100])
     df = sphjet.sweep(spec, out=tmp_path, client=client)

@@ -29,6 +29,7 @@ def jets_full_and_quarter(tmp_path_factory):
     return outs
 
 
+@pytest.mark.slow
 def test_the_quarter_reports_the_full_flow(jets_full_and_quarter):
     full, quarter = (_summary(jets_full_and_quarter[k]) for k in ("none", "yz"))
     assert quarter["symmetry"] == [{"axis": "y", "position": 0.0}, {"axis": "z", "position": 0.0}]
@@ -49,6 +50,7 @@ def test_the_quarter_reports_the_full_flow(jets_full_and_quarter):
     assert simulated[0] == pytest.approx(full["nozzles"][0]["mass_flux"] / 2, rel=1e-12) and simulated[1] == 0.0
 
 
+@pytest.mark.slow
 def test_the_quarter_gives_the_full_runs_jets_diagnostics(jets_full_and_quarter):
     # Over a short run the two agree to round-off, so every diagnostic agrees closely.
     full, quarter = (_summary(jets_full_and_quarter[k]) for k in ("none", "yz"))
@@ -66,6 +68,7 @@ def test_the_quarter_gives_the_full_runs_jets_diagnostics(jets_full_and_quarter)
     assert quarter["spray"]["breakup_length"]["mean"] == pytest.approx(full["spray"]["breakup_length"]["mean"], rel=1e-6)
 
 
+@pytest.mark.slow
 def test_frames_hold_the_part_and_read_back_unfolded(jets_full_and_quarter):
     out = jets_full_and_quarter["yz"]
     assert symmetry_planes(out) == [(1, 0.0), (2, 0.0)]
