@@ -1,11 +1,14 @@
-"""The import structure of python/sphjet, read from the source (ast), not by importing it: no
-cycle between sphjet modules (relative and absolute imports alike), the validation subpackage
-layered bottom-up, and imports inside functions only where the allow-list gives a reason."""
+"""The import structure of python/sphjet and of the studies beside it, read from the source
+(ast), not by importing it: no cycle in the whole house (relative and absolute imports alike),
+the validation subpackage layered bottom-up, and imports inside sphjet's functions only where
+the allow-list gives a reason."""
 
 import ast
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent.parent / "python" / "sphjet"
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "python" / "sphjet"
+STUDIES = ROOT / "studies"
 
 # (module, function): why that import is deferred.
 DEFERRED = {
@@ -25,12 +28,14 @@ DEFERRED = {
 VALIDATION_LAYERS = ["exact", "measures", "references", "results", "capillary", "cases", "stability", "claims", "parallel", "plots", "report", "cli", "__main__"]
 
 
-def module_name(path: Path) -> str:
-    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+def module_name(path: Path, base: Path) -> str:
+    parts = list(path.relative_to(base).with_suffix("").parts)
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-MODULES = {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+SPHJET = {module_name(p, PACKAGE.parent): p for p in sorted(PACKAGE.rglob("*.py"))}
+# The laboratory wing (studies/, run from the repository root as python3 -m studies.NAME).
+MODULES = SPHJET | {module_name(p, ROOT): p for p in sorted(STUDIES.rglob("*.py"))}
 
 
 def is_package(name: str) -> bool:
@@ -112,6 +117,8 @@ def test_the_scan_sees_relative_and_absolute_imports():
     assert "sphjet" in GRAPH["sphjet.validation.cases"]  # from .. import Simulation
     assert "sphjet.validation" in GRAPH["sphjet.cli"]  # from .validation import main (a package)
     assert "sphjet.analysis.jets" in {t for t, _, _ in imports("sphjet.post")}  # inside _post_process_jets
+    assert "studies.header" in GRAPH["studies.performance"]  # a study's absolute import
+    assert "studies.jets_common" in GRAPH["studies.jets_report"]  # and a relative one
     assert find_cycle({"a": ["b"], "b": ["c"], "c": ["a"]}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": ["b"], "b": [], "c": ["a"]}) is None
     # A cycle made only by an absolute import is found too.
@@ -119,7 +126,7 @@ def test_the_scan_sees_relative_and_absolute_imports():
     assert find_cycle(fake) is not None
 
 
-def test_no_import_cycle_between_sphjet_modules():
+def test_no_import_cycle_in_the_package_or_the_studies():
     cycle = find_cycle(GRAPH)
     assert cycle is None, "import cycle: " + " -> ".join(cycle)
 
@@ -136,7 +143,7 @@ def test_validation_is_layered_bottom_up():
 
 def test_imports_inside_functions_only_where_allowed():
     found = {}
-    for name in MODULES:
+    for name in SPHJET:
         for _, scope, text in imports(name):
             if scope is not None:
                 found.setdefault((name, scope), []).append(text)

@@ -1,6 +1,7 @@
-"""The house rules of the laboratory wing (issue 38), read from the source: the studies import
-one another without a circle, never edit sys.path, never set another module's globals; the
-package never imports a study; and no tracked file dates anything by the old internal counter."""
+"""The house rules of the laboratory wing (issue 38), read from the source: the studies never
+edit sys.path and never set another module's globals; the package never imports a study; and
+no tracked file dates anything by the old internal counter. (That the studies import one
+another without a circle is tests/test_imports.py's, which scans the whole house.)"""
 
 import ast
 import subprocess
@@ -21,51 +22,7 @@ def module_name(path: Path) -> str:
 MODULES = {module_name(p): p for p in sorted(STUDIES.rglob("*.py"))}
 
 
-def imported(name: str, tree: ast.AST) -> list[str]:
-    """The studies modules an import statement anywhere in module ``name`` loads."""
-    package = name.split(".") if MODULES[name].name == "__init__.py" else name.split(".")[:-1]
-    found = []
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            found += [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            base = ".".join(package[: len(package) - node.level + 1]) if node.level else ""
-            module = ".".join(p for p in (base, node.module or "") if p)
-            found += [f"{module}.{a.name}" for a in node.names] + [module]
-    return sorted({m for m in found if m in MODULES and m != name})
-
-
 TREES = {name: ast.parse(path.read_text()) for name, path in MODULES.items()}
-GRAPH = {name: imported(name, tree) for name, tree in TREES.items()}
-
-
-def find_cycle(graph):
-    """One cycle (first == last) of a directed graph, or None."""
-    state = {}
-
-    def visit(node, path):
-        state[node] = "open"
-        for nxt in graph.get(node, []):
-            if state.get(nxt) == "open":
-                return path[path.index(nxt) :] + [nxt]
-            if nxt not in state and (cycle := visit(nxt, path + [nxt])):
-                return cycle
-        state[node] = "done"
-        return None
-
-    return next((c for start in graph if start not in state and (c := visit(start, [start]))), None)
-
-
-def test_the_scan_sees_the_studies_imports():
-    assert "studies.header" in GRAPH["studies.performance"]
-    assert "studies.jets_common" in GRAPH["studies.jets_report"]
-    assert find_cycle({"a": ["b"], "b": ["a"]}) == ["a", "b", "a"]
-    assert find_cycle({"a": ["b"], "b": []}) is None
-
-
-def test_no_import_circle_between_studies():
-    cycle = find_cycle(GRAPH)
-    assert cycle is None, "import circle: " + " -> ".join(cycle)
 
 
 def test_no_study_edits_sys_path():
