@@ -307,7 +307,7 @@ def test_viscous_drop_mode():
 @pytest.mark.slow
 def test_strict_turns_a_missed_bound_into_exit_status_1(quick, capsys):
     """Without --strict a missed bound is reported and the status is 0; with it, 1, naming the case."""
-    _, _, summary, _ = quick
+    _, _, summary = quick
     summaries = summary["cases"]
     missed = [n for n, s in summaries.items() if not s["bound_met_at_finest"]]
     met = {n: s for n, s in summaries.items() if s["bound_met_at_finest"]}
