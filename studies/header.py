@@ -12,13 +12,14 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def commit() -> str:
-    """Short hash of HEAD, with ``+dirty`` when tracked files differ from it."""
+    """Short hash of HEAD, with ``+dirty`` when tracked files other than the generated pages differ from it."""
     def git(*args: str) -> str:
         return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
 
     try:
         head = git("rev-parse", "--short=10", "HEAD")
-        dirty = git("status", "--porcelain", "--untracked-files=no")
+        # The generated pages themselves do not count: several are written one after another.
+        dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)docs/reports/*.md")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return head + ("+dirty" if dirty else "")
