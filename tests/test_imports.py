@@ -21,6 +21,7 @@ DEFERRED = {
     ("sphjet", "sweep"): "dask, distributed and pandas (0.8 s to import) only when a sweep runs",
     ("sphjet.cli", "_python_command"): "the validation suite, and dask, distributed and pandas, only for `sphjet validate` and `sphjet sweep`: `sphjet run` loads neither",
     ("sphjet.validation.cli", "_runs"): "dask and distributed only for `validate --workers/--scheduler`",
+    ("sphjet.validation.cli", "main"): "the same, checked before --out is made, so a missing sweeps extra writes nothing",
     ("sphjet.validation.exact", "_drop_mode_determinant"): "scipy's Bessel functions only when a drop case's exact mode is computed",
 }
 

@@ -155,7 +155,7 @@ def test_run_works_without_the_sweeps_extra_and_sweep_says_how_to_get_it(tmp_pat
     summary = json.loads((tmp_path / "jets" / "summary.json").read_text())
     assert summary["status"] == "completed" and "jets" in summary and (tmp_path / "jets" / "views.png").exists()
     assert sweep == {"sweep": 1} and validate == {"validate": 1}
-    assert not (tmp_path / "sw").exists()
+    assert not (tmp_path / "sw").exists() and not (tmp_path / "val").exists()
     hint = "pip install 'sphjet[sweeps]'"
     errors = [line for line in r.stderr.splitlines() if hint in line]
     assert len(errors) == 2 and all(line.startswith("sphjet: ") for line in errors), r.stderr

@@ -187,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
     stability_only = args.stability and not args.cases and not args.quick
     names = [] if stability_only else (args.cases or list(CASES))
     do_stability = args.stability or full
+    if args.workers is not None or args.scheduler is not None:
+        # Dask comes with the sweeps extra: without it, one line before anything is written.
+        from . import parallel  # noqa: F401
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
