@@ -42,6 +42,10 @@ for entry in "${scenes[@]}"; do
   n=$(($(wc -l < "$work/$name.new") - 1))
   if cmp -s "$work/$name.old" "$work/$name.new"; then
     echo "$name: identical ($n particles)"
+  elif cmp -s <(awk '{$9 = ""; print}' "$work/$name.old") <(awk '{$9 = ""; print}' "$work/$name.new"); then
+    # Column 9 is p: a change to the pressure written after a step alone leaves the trajectory.
+    echo "$name: DIFFERENT in the pressure only; id, x, v, rho, a identical ($n particles; files in $work)"
+    fail=1
   else
     echo "$name: DIFFERENT ($n particles; files in $work)"
     fail=1

@@ -162,16 +162,9 @@ fn execute(cli: Cli, output_dir: &mut Option<PathBuf>) -> Result<()> {
                     return Err(Error::input("--checkpoint-every", format!("expected a time >= 0 s, got {t}")));
                 }
             }
-            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let threads = match args.threads {
-                Some(n) if n < 1 || n as u64 > 4 * cores as u64 => {
-                    return Err(Error::input(
-                        "--threads",
-                        format!("expected 1 to {} (4x the {cores} cores), got {n}", 4 * cores),
-                    ))
-                }
-                Some(n) => n as usize,
-                None => cores,
+                Some(n) => crate::run::thread_count("--threads", n)?,
+                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
             };
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

@@ -2,7 +2,7 @@
 //! Every engine error becomes an ordinary Python exception; nothing panics across the boundary.
 
 use crate::error::Error;
-use crate::run::{Control, Folder, Outcome, RunOptions};
+use crate::run::{Control, Driver, Folder, Outcome, RunOptions};
 use crate::scene::{builtin_scenes, Scene};
 use crate::{with_sim, AnySimulation};
 use numpy::ndarray::Array2;
@@ -10,6 +10,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 pyo3::create_exception!(
@@ -88,6 +89,43 @@ fn overrides_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String
 #[pyclass(module = "sphjet._core", name = "Simulation", subclass)]
 pub struct PySimulation {
     inner: AnySimulation,
+    /// Inside `run()`: the state is read-only (a callback may read it, not change it).
+    running: bool,
+    /// This simulation's own thread count (`threads=`); None: `set_threads`'s, else rayon's.
+    threads: Option<usize>,
+}
+
+/// The thread count of `set_threads` (0: none set, rayon's global pool).
+static DEFAULT_THREADS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// One pool per thread count, shared by every simulation that asks for it (a sweep of many
+/// simulations must not start threads for each).
+fn pool_of(threads: usize) -> PyResult<Arc<rayon::ThreadPool>> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Ok(p.clone());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| PyRuntimeError::new_err(format!("threads: could not start {threads} threads: {e}")))?;
+    let pool = Arc::new(pool);
+    pools.push((threads, pool.clone()));
+    Ok(pool)
+}
+
+/// Runs `f` in `pool`, or where it is called (rayon's global pool) when None.
+fn in_pool<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
+    }
+}
+
+/// `threads` from Python checked (see [`crate::run::thread_count`]).
+fn checked_threads(threads: Option<i64>) -> PyResult<Option<usize>> {
+    threads.map(|n| crate::run::thread_count("threads", n)).transpose().map_err(to_py)
 }
 
 fn vectors<const D: usize>(py: Python<'_>, v: &[crate::math::Vector<D>]) -> Py<PyArray2<f64>> {
@@ -96,7 +134,9 @@ fn vectors<const D: usize>(py: Python<'_>, v: &[crate::math::Vector<D>]) -> Py<P
 }
 
 /// The state at a step boundary, as `Simulation.run(callback=f)` hands it to `f`: copies of
-/// the clock and the particle arrays (in the cell order of that step; `ids` follow particles).
+/// the clock and the particle arrays (in the cell order of that step; `ids` follow particles),
+/// the gauges' samples so far (as `Simulation.gauges()`) and the diagnostics (as
+/// `Simulation.diagnostics()`).
 #[pyclass(module = "sphjet._core", name = "StepState", frozen, get_all)]
 pub struct StepState {
     time: f64,
@@ -109,12 +149,15 @@ pub struct StepState {
     mass: Py<PyArray1<f64>>,
     kind: Py<PyArray1<u8>>,
     ids: Py<PyArray1<u64>>,
+    gauges: Py<PyDict>,
+    diagnostics: Py<PyAny>,
 }
 
 impl StepState {
-    fn of<const D: usize>(py: Python<'_>, s: &crate::Simulation<D>) -> Self {
+    fn of<const D: usize>(py: Python<'_>, s: &crate::Simulation<D>, pool: Option<&rayon::ThreadPool>) -> PyResult<Self> {
         let p = &s.particles;
-        Self {
+        let dg = py.detach(|| in_pool(pool, || s.diagnostics()));
+        Ok(Self {
             time: s.time,
             dt: s.dt,
             n_steps: s.n_steps,
@@ -125,8 +168,111 @@ impl StepState {
             mass: p.m.clone().into_pyarray(py).unbind(),
             kind: p.kind.iter().map(|&k| k as u8).collect::<Vec<u8>>().into_pyarray(py).unbind(),
             ids: p.id.clone().into_pyarray(py).unbind(),
+            gauges: gauges_dict(py, s)?.unbind(),
+            diagnostics: diagnostics_object(py, &dg)?.unbind(),
+        })
+    }
+}
+
+/// The gauges' samples so far as a dict of columns (`Simulation.gauges()`).
+fn gauges_dict<'py, const D: usize>(py: Python<'py>, s: &crate::Simulation<D>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let columns = if s.gauges.is_empty() { Vec::new() } else { s.gauges.columns(s.scene.dim) };
+    for (c, name) in columns.iter().enumerate() {
+        let col: Vec<f64> = s.gauges.rows.iter().skip(c).step_by(columns.len()).copied().collect();
+        d.set_item(name, col.into_pyarray(py))?;
+    }
+    Ok(d)
+}
+
+/// Diagnostics as the dict of `Simulation.diagnostics()`.
+fn diagnostics_object<'py>(py: Python<'py>, dg: &crate::Diagnostics) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(&flat_diagnostics(dg)).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// What `Simulation.run` calls between steps: the user's callback every `every` steps, and
+/// the progress report.
+struct Hooks<'a> {
+    callback: Option<(Py<PyAny>, u64)>,
+    progress: &'a Progress,
+    t_end: f64,
+}
+
+/// Drive the simulation inside `slf` (`pick` finds it in its dimension), lending it to the
+/// driver for the steps only. Between them, when the callback is due and at most every 100 ms
+/// (for Python's signals, Ctrl-C, and the progress report every 500 ms), the driver pauses, the
+/// borrow is released and the GIL taken back, so that the callback can read `slf` itself. A
+/// pause changes nothing in the steps. A Python exception stops the run at that step boundary:
+/// it is returned beside the outcome, once the driver has closed the folder.
+fn drive_lent<const D: usize>(
+    slf: &Bound<'_, PySimulation>,
+    py: Python<'_>,
+    pool: Option<&rayon::ThreadPool>,
+    folder: Option<&mut Folder>,
+    opts: &RunOptions,
+    hooks: &Hooks<'_>,
+    pick: fn(&mut AnySimulation) -> Option<&mut crate::Simulation<D>>,
+) -> PyResult<(Outcome, Option<PyErr>)> {
+    let lost = || PyRuntimeError::new_err("run: the simulation changed its dimension while running");
+    let mut driver = {
+        let mut this = slf.borrow_mut();
+        let sim = pick(&mut this.inner).ok_or_else(lost)?;
+        py.detach(|| in_pool(pool, || Driver::begin(sim, folder, opts))).map_err(to_py)?
+    };
+    let every = hooks.callback.as_ref().map(|(_, e)| *e);
+    let (mut polled, mut reported) = (Instant::now(), Instant::now());
+    let mut raised = None;
+    loop {
+        let more = {
+            let mut this = slf.borrow_mut();
+            let sim = pick(&mut this.inner).ok_or_else(lost)?;
+            let poll_due = polled;
+            let mut between = |s: &crate::Simulation<D>| {
+                let due = every.is_some_and(|e| s.n_steps % e == 0);
+                if due || poll_due.elapsed() >= Duration::from_millis(100) {
+                    Control::Pause
+                } else {
+                    Control::Continue
+                }
+            };
+            py.detach(|| in_pool(pool, || driver.advance(sim, &mut between)))
+        };
+        if !more {
+            break;
+        }
+        // Paused at a step boundary: Python runs with the simulation free to read.
+        let hooked = (|| -> PyResult<()> {
+            if let Some((f, e)) = &hooks.callback {
+                let state = {
+                    let this = slf.borrow();
+                    with_sim!(&this.inner, s => (s.n_steps % e == 0).then(|| StepState::of(py, s, pool)))
+                };
+                if let Some(state) = state {
+                    f.call1(py, (Py::new(py, state?)?,))?;
+                }
+            }
+            if polled.elapsed() >= Duration::from_millis(100) {
+                polled = Instant::now();
+                py.check_signals()?;
+                if reported.elapsed() > Duration::from_millis(500) {
+                    reported = Instant::now();
+                    let time = slf.borrow().time();
+                    hooks.progress.report(py, time, hooks.t_end, false)?;
+                }
+            }
+            Ok(())
+        })();
+        if let Err(e) = hooked {
+            driver.stop();
+            raised = Some(e);
+            break;
         }
     }
+    let mut this = slf.borrow_mut();
+    let sim = pick(&mut this.inner).ok_or_else(lost)?;
+    let outcome = py.detach(|| in_pool(pool, || driver.finish(sim))).map_err(to_py)?;
+    Ok((outcome, raised))
 }
 
 #[pymethods]
@@ -159,6 +305,27 @@ impl Progress {
 }
 
 impl PySimulation {
+    /// Refuse a change of the state while `run()` is in progress (from its callback).
+    fn check_idle(&self, what: &str) -> PyResult<()> {
+        if self.running {
+            return Err(PyRuntimeError::new_err(format!(
+                "{what}: the simulation is inside run(); a callback may read it (time, arrays, gauges(), diagnostics()) but not change it: stop the run (raise) or change it after run() returns"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The pool this simulation steps in: its own thread count, else `set_threads`'s, else
+    /// None (rayon's global pool: all cores, or RAYON_NUM_THREADS).
+    fn pool(&self) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
+        Self::pool_for(self.threads)
+    }
+
+    fn pool_for(threads: Option<usize>) -> PyResult<Option<Arc<rayon::ThreadPool>>> {
+        let n = threads.unwrap_or(DEFAULT_THREADS.load(std::sync::atomic::Ordering::SeqCst));
+        (n > 0).then(|| pool_of(n)).transpose()
+    }
+
     /// A real array-like of shape N × dim (`vectors`) or N, converted to float64 and
     /// flattened; a one-line ValueError naming `field` for any other dtype or shape.
     fn real_array(&self, py: Python<'_>, field: &str, v: &Bound<'_, PyAny>, vectors: bool) -> PyResult<Vec<f64>> {
@@ -263,11 +430,13 @@ fn to_vectors<const D: usize>(flat: &[f64]) -> Vec<crate::math::Vector<D>> {
 
 #[pymethods]
 impl PySimulation {
-    /// Simulation(scene=None, overrides=None, *, toml=None): `scene` is a built-in name or a
-    /// TOML path, or `toml` holds the scene text; `overrides` maps keys (as for
-    /// `sphjet run --set`) to values.
+    /// Simulation(scene=None, overrides=None, *, toml=None, threads=None): `scene` is a
+    /// built-in name or a TOML path, or `toml` holds the scene text; `overrides` maps keys (as
+    /// for `sphjet run --set`) to values; `threads` the worker threads of this simulation
+    /// (default: `sphjet.set_threads`'s, else all cores or RAYON_NUM_THREADS).
     #[new]
-    #[pyo3(signature = (scene=None, overrides=None, *, toml=None, checkpoint=None, fluid=None, walls=None))]
+    #[pyo3(signature = (scene=None, overrides=None, *, toml=None, checkpoint=None, fluid=None, walls=None, threads=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scene: Option<String>,
@@ -276,7 +445,11 @@ impl PySimulation {
         checkpoint: Option<std::path::PathBuf>,
         fluid: Option<&Bound<'_, PyDict>>,
         walls: Option<&Bound<'_, PyDict>>,
+        threads: Option<i64>,
     ) -> PyResult<Self> {
+        let threads = checked_threads(threads)?;
+        let pool = Self::pool_for(threads)?;
+        let pool = pool.as_deref();
         let ov = overrides_from(overrides)?;
         if let Some(path) = checkpoint {
             if scene.is_some() || toml.is_some() || !ov.is_empty() || fluid.is_some() || walls.is_some() {
@@ -284,8 +457,10 @@ impl PySimulation {
                     "checkpoint: a checkpoint holds its own scene and particles; give no scene, toml, overrides, fluid or walls with it",
                 ));
             }
-            let inner = py.detach(move || crate::checkpoint::load(&path).map(|(sim, _)| sim)).map_err(to_py)?;
-            return Ok(Self { inner });
+            let inner = py
+                .detach(move || in_pool(pool, || crate::checkpoint::load(&path).map(|(sim, _)| sim)))
+                .map_err(to_py)?;
+            return Ok(Self { inner, running: false, threads });
         }
         let scene = py
             .detach(move || match (scene, toml) {
@@ -298,31 +473,47 @@ impl PySimulation {
         let inner = match scene.dim {
             2 => {
                 let added = added_from::<2>(py, fluid, walls)?;
-                py.detach(move || crate::Simulation::<2>::with_particles(scene, &added)).map(AnySimulation::D2)
+                py.detach(move || in_pool(pool, || crate::Simulation::<2>::with_particles(scene, &added)))
+                    .map(AnySimulation::D2)
             }
             3 => {
                 let added = added_from::<3>(py, fluid, walls)?;
-                py.detach(move || crate::Simulation::<3>::with_particles(scene, &added)).map(AnySimulation::D3)
+                py.detach(move || in_pool(pool, || crate::Simulation::<3>::with_particles(scene, &added)))
+                    .map(AnySimulation::D3)
             }
             d => Err(Error::input("dim", format!("expected 2 or 3, got {d}"))),
         }
         .map_err(to_py)?;
-        Ok(Self { inner })
+        Ok(Self { inner, running: false, threads })
+    }
+
+    /// The worker threads this simulation steps with (its own `threads=`, else
+    /// `sphjet.set_threads`'s, else rayon's: all cores or RAYON_NUM_THREADS).
+    #[getter]
+    fn threads(&self) -> PyResult<usize> {
+        Ok(in_pool(self.pool()?.as_deref(), rayon::current_num_threads))
     }
 
     /// Save the complete state to `path` (atomically); `Simulation.load(path)` continues it
     /// bit-identically.
     fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
-        let inner = &self.inner;
-        py.detach(|| with_sim!(inner, s => crate::checkpoint::save(s, &path, &serde_json::json!({})))).map_err(to_py)
+        let (inner, pool) = (&self.inner, self.pool()?);
+        py.detach(|| {
+            in_pool(pool.as_deref(), || {
+                with_sim!(inner, s => crate::checkpoint::save(s, &path, &serde_json::json!({})))
+            })
+        })
+        .map_err(to_py)
     }
 
     /// Advance `n` steps.
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        self.check_idle("step")?;
+        let pool = self.pool()?;
         for _ in 0..n {
             let inner = &mut self.inner;
-            py.detach(|| with_sim!(inner, s => s.step())).map_err(to_py)?;
+            py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.step()))).map_err(to_py)?;
             py.check_signals()?;
         }
         Ok(())
@@ -340,7 +531,7 @@ impl PySimulation {
     #[pyo3(signature = (t_end=None, max_steps=None, out=None, progress=None, checkpoint_every=None, force=false, callback=None, every=1))]
     #[allow(clippy::too_many_arguments)]
     fn run(
-        &mut self,
+        slf: &Bound<'_, Self>,
         py: Python<'_>,
         t_end: Option<f64>,
         max_steps: Option<u64>,
@@ -351,6 +542,7 @@ impl PySimulation {
         callback: Option<Py<PyAny>>,
         every: i64,
     ) -> PyResult<()> {
+        slf.borrow().check_idle("run")?;
         if every < 1 {
             return Err(PyValueError::new_err(format!("every: expected a step count >= 1, got {every}")));
         }
@@ -362,7 +554,11 @@ impl PySimulation {
                 ));
             }
         }
-        let t_end = t_end.unwrap_or(self.inner.scene().time.t_end);
+        let (scene, pool) = {
+            let this = slf.borrow();
+            (this.inner.scene().clone(), this.pool()?)
+        };
+        let t_end = t_end.unwrap_or(scene.time.t_end);
         if !(t_end.is_finite()) {
             return Err(PyValueError::new_err(format!("t_end: expected a finite number, got {t_end}")));
         }
@@ -379,13 +575,13 @@ impl PySimulation {
         let opts = RunOptions {
             t_end,
             max_steps,
-            threads: rayon::current_num_threads(),
+            threads: in_pool(pool.as_deref(), rayon::current_num_threads),
             checkpoint_every,
             progress_bar: false,
         };
         let mut folder = match &out {
             Some(dir) => {
-                let mut scene = self.inner.scene().clone();
+                let mut scene = scene;
                 scene.time.t_end = t_end;
                 let mut folder = py.detach(|| Folder::create(dir, &scene, force)).map_err(to_py)?;
                 // A Python simulation may have been changed since it was built (the
@@ -397,72 +593,50 @@ impl PySimulation {
         };
         // While writing a folder the scene carries this run's end time, so that scene.toml
         // and the checkpoints (which `sphjet run --resume` continues) repeat this run; the
-        // simulation's own scene is restored afterwards.
-        let scene_t_end = self.inner.scene().time.t_end;
-        if folder.is_some() {
-            with_sim!(&mut self.inner, s => s.scene.time.t_end = t_end);
+        // simulation's own scene is restored afterwards. While running, the simulation refuses
+        // every change (`check_idle`), so that a callback can read it but not alter the run.
+        let scene_t_end = {
+            let mut this = slf.borrow_mut();
+            this.running = true;
+            let before = this.inner.scene().time.t_end;
+            if folder.is_some() {
+                with_sim!(&mut this.inner, s => s.scene.time.t_end = t_end);
+            }
+            before
+        };
+        let hooks = Hooks { callback: callback.map(|f| (f, every)), progress: &progress, t_end };
+        let dim = slf.borrow().dim();
+        let outcome = match dim {
+            2 => drive_lent::<2>(slf, py, pool.as_deref(), folder.as_mut(), &opts, &hooks, |a| match a {
+                AnySimulation::D2(s) => Some(s),
+                _ => None,
+            }),
+            _ => drive_lent::<3>(slf, py, pool.as_deref(), folder.as_mut(), &opts, &hooks, |a| match a {
+                AnySimulation::D3(s) => Some(s),
+                _ => None,
+            }),
+        };
+        {
+            let mut this = slf.borrow_mut();
+            this.running = false;
+            with_sim!(&mut this.inner, s => s.scene.time.t_end = scene_t_end);
         }
-        // The driver steps with the GIL released; between steps, at most every 100 ms, the
-        // callback takes the GIL back briefly to let Python handle signals (Ctrl-C) and to
-        // report progress (every 500 ms). A Python exception there stops the run at that step
-        // boundary and is raised once the driver has closed the folder.
-        let mut raised: Option<PyErr> = None;
-        let (mut polled, mut reported) = (Instant::now(), Instant::now());
-        let callback = callback.map(|f| (f, every));
-        // One closure per dimension (the callback sees the simulation of the step).
-        macro_rules! between {
-            () => {
-                |sim: &crate::Simulation<_>| {
-                    let due = callback.as_ref().is_some_and(|(_, every)| sim.n_steps % every == 0);
-                    if !due && polled.elapsed() < Duration::from_millis(100) {
-                        return Control::Continue;
-                    }
-                    let r = Python::attach(|py| {
-                        if let (true, Some((f, _))) = (due, &callback) {
-                            let state = Py::new(py, StepState::of(py, sim))?;
-                            f.call1(py, (state,))?;
-                        }
-                        if polled.elapsed() >= Duration::from_millis(100) {
-                            polled = Instant::now();
-                            py.check_signals()?;
-                            if reported.elapsed() > Duration::from_millis(500) {
-                                reported = Instant::now();
-                                progress.report(py, sim.time, t_end, false)?;
-                            }
-                        }
-                        Ok::<(), PyErr>(())
-                    });
-                    match r {
-                        Ok(()) => Control::Continue,
-                        Err(e) => {
-                            raised = Some(e);
-                            Control::Stop
-                        }
-                    }
-                }
-            };
-        }
-        let inner = &mut self.inner;
-        let outcome = py.detach(|| match inner {
-            AnySimulation::D2(s) => crate::run::drive(s, folder.as_mut(), &opts, &mut between!()),
-            AnySimulation::D3(s) => crate::run::drive(s, folder.as_mut(), &opts, &mut between!()),
-        });
-        with_sim!(&mut self.inner, s => s.scene.time.t_end = scene_t_end);
-        let outcome = outcome.map_err(to_py)?;
+        let (outcome, raised) = outcome?;
         if let Some(e) = raised {
             return Err(e);
         }
         if outcome == Outcome::Stopped {
             return Err(PyKeyboardInterrupt::new_err("interrupted"));
         }
-        progress.report(py, self.time(), t_end, true)
+        let time = slf.borrow().time();
+        progress.report(py, time, t_end, true)
     }
 
     /// Write the particles to `path` as a VTU file (atomically), the same file as a frame of
     /// `run(out=...)`: velocity, density, pressure, mass, kind, id, origin, flags.
     fn write_vtu(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
-        let inner = &self.inner;
-        py.detach(|| with_sim!(inner, s => crate::io::write_vtu(&path, s))).map_err(to_py)
+        let (inner, pool) = (&self.inner, self.pool()?);
+        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => crate::io::write_vtu(&path, s)))).map_err(to_py)
     }
 
     #[getter]
@@ -499,34 +673,42 @@ impl PySimulation {
     /// rates. Any real array-like of shape N × dim is taken (converted to float64).
     #[setter]
     fn set_velocities(&mut self, py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.check_idle("velocities")?;
         let rows = self.real_array(py, "velocities", v, true)?;
+        let pool = self.pool()?;
         let inner = &mut self.inner;
-        py.detach(|| with_sim!(inner, s => s.set_fluid_velocities(&to_vectors(&rows)))).map_err(to_py)
+        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_velocities(&to_vectors(&rows))))).map_err(to_py)
     }
     /// Replace the fluid positions (N × dim, in the current row order; wall and nozzle rows
     /// must be unchanged) and re-evaluate the rates. The particles are then re-sorted into
     /// cell order: read `ids` again to follow them.
     #[setter]
     fn set_positions(&mut self, py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.check_idle("positions")?;
         let rows = self.real_array(py, "positions", x, true)?;
+        let pool = self.pool()?;
         let inner = &mut self.inner;
-        py.detach(|| with_sim!(inner, s => s.set_fluid_positions(&to_vectors(&rows)))).map_err(to_py)
+        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_positions(&to_vectors(&rows))))).map_err(to_py)
     }
     /// Replace the fluid densities (N values; wall and nozzle rows are ignored): the pressure
     /// follows from the equation of state. Rates are re-evaluated.
     #[setter]
     fn set_density(&mut self, py: Python<'_>, rho: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.check_idle("density")?;
         let values = self.real_array(py, "density", rho, false)?;
+        let pool = self.pool()?;
         let inner = &mut self.inner;
-        py.detach(|| with_sim!(inner, s => s.set_fluid_density(&values))).map_err(to_py)
+        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_density(&values)))).map_err(to_py)
     }
     /// Replace the fluid pressures (N values; wall and nozzle rows are ignored) through the
     /// inverse equation of state (the density is what is stored). Rates are re-evaluated.
     #[setter]
     fn set_pressure(&mut self, py: Python<'_>, p: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.check_idle("pressure")?;
         let values = self.real_array(py, "pressure", p, false)?;
+        let pool = self.pool()?;
         let inner = &mut self.inner;
-        py.detach(|| with_sim!(inner, s => s.set_fluid_pressure(&values))).map_err(to_py)
+        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_pressure(&values)))).map_err(to_py)
     }
     #[getter]
     fn density(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
@@ -569,9 +751,9 @@ impl PySimulation {
     /// `mass_in`, `mass_out`, `particles_initial`, `particles_in`, `particles_out`).
     /// Non-finite values come out as None, as they do in summary.json.
     fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let dg = with_sim!(&self.inner, s => s.diagnostics());
-        let text = serde_json::to_string(&flat_diagnostics(&dg)).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        py.import("json")?.call_method1("loads", (text,))
+        let (inner, pool) = (&self.inner, self.pool()?);
+        let dg = py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.diagnostics())));
+        diagnostics_object(py, &dg)
     }
     /// Outward probe crossings so far, one row each: time, radius, x, y, z, vx, vy, vz, mass, origin.
     fn crossings(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
@@ -582,15 +764,7 @@ impl PySimulation {
     /// The gauges' samples so far, as gauges.csv holds them: a dict of 1-D arrays keyed by
     /// column (`time`, `NAME.pressure`, ..., `NAME.elevation`); NaN where a gauge was dry.
     fn gauges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        with_sim!(&self.inner, s => {
-            let columns = if s.gauges.is_empty() { Vec::new() } else { s.gauges.columns(s.scene.dim) };
-            for (c, name) in columns.iter().enumerate() {
-                let col: Vec<f64> = s.gauges.rows.iter().skip(c).step_by(columns.len()).copied().collect();
-                d.set_item(name, col.into_pyarray(py))?;
-            }
-        });
-        Ok(d)
+        with_sim!(&self.inner, s => gauges_dict(py, s))
     }
     /// Per nozzle: diameter, speed, number of lattice columns, particle mass, mass flux, released count.
     fn nozzles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
@@ -645,6 +819,16 @@ fn flat_diagnostics(dg: &crate::Diagnostics) -> serde_json::Value {
         }
     }
     v
+}
+
+/// set_threads(n): the worker threads of every simulation not given its own `threads=`, from
+/// its next call on; None: back to rayon's default (all cores, or RAYON_NUM_THREADS).
+#[pyfunction]
+#[pyo3(signature = (n))]
+fn set_threads(n: Option<i64>) -> PyResult<()> {
+    let n = checked_threads(n)?.unwrap_or(0);
+    DEFAULT_THREADS.store(n, std::sync::atomic::Ordering::SeqCst);
+    Ok(())
 }
 
 /// Names of the built-in scenes.
@@ -731,6 +915,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<StepState>()?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add_function(wrap_pyfunction!(scenes, m)?)?;
+    m.add_function(wrap_pyfunction!(set_threads, m)?)?;
     m.add_function(wrap_pyfunction!(scene_descriptions, m)?)?;
     m.add_function(wrap_pyfunction!(show_scene, m)?)?;
     m.add_function(wrap_pyfunction!(cli_main, m)?)?;

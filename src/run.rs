@@ -32,6 +32,8 @@ pub enum Control {
     Continue,
     /// Stop cleanly at this step boundary (an interrupt).
     Stop,
+    /// Return from [`Driver::advance`] at this step boundary, to be called again.
+    Pause,
 }
 
 /// How a run that raised no error ended.
@@ -55,6 +57,16 @@ pub struct RunOptions {
     pub checkpoint_every: Option<f64>,
     /// A progress bar on stderr (shown only when stderr is a terminal).
     pub progress_bar: bool,
+}
+
+/// A requested thread count checked: 1 to 4× the cores (more only adds switching between
+/// threads: 1000 threads on 2 cores ran 100× slower); errors name `field`.
+pub fn thread_count(field: &str, n: i64) -> Result<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if n < 1 || n as u64 > 4 * cores as u64 {
+        return Err(Error::input(field, format!("expected 1 to {} (4x the {cores} cores), got {n}", 4 * cores)));
+    }
+    Ok(n as usize)
 }
 
 /// The files a run writes into its folder (frames/ is a folder), and so the files that a
@@ -272,96 +284,173 @@ fn progress_bar(show: bool) -> indicatif::ProgressBar {
 /// (when it can still be written).
 pub fn drive<const D: usize>(
     sim: &mut Simulation<D>,
-    mut folder: Option<&mut Folder>,
+    folder: Option<&mut Folder>,
     opts: &RunOptions,
     between: &mut dyn FnMut(&Simulation<D>) -> Control,
 ) -> Result<Outcome> {
-    let t_end = opts.t_end;
-    let mut schedule =
-        folder.as_deref().map(|f| Schedule::new(sim.time, opts.checkpoint_every.unwrap_or(f.output.interval)));
-    if let Some(f) = folder.as_deref_mut() {
-        f.started = Instant::now();
-        // A resumed folder already holds the frame of its checkpoint's state.
-        if f.saved_at != Some(sim.n_steps) {
-            f.output.maybe_write(sim, true)?;
-        }
-        // A run that starts past step 0 with no checkpoint (a Python simulation stepped
-        // before `run(out=...)`), or from a state the caller changed, is not the scene's
-        // start: checkpoint it as the replay origin.
-        if f.saved_at.is_none() && (sim.n_steps > 0 || !f.start_is_scene) {
-            f.save(sim)?;
-        }
-    }
-    let bar = progress_bar(opts.progress_bar);
-    let start = Instant::now();
-    let steps0 = sim.n_steps;
-    let mut good_steps = sim.n_steps;
-    let mut failure: Result<()> = Ok(());
-    let mut stopped = false;
-    let run = sim.run_until(t_end, opts.max_steps, |s| {
-        good_steps = s.n_steps;
-        if let (Some(f), Some(sch)) = (folder.as_deref_mut(), schedule.as_mut()) {
-            let written = f.output.maybe_write(s, false).and_then(|_| if sch.due(s.time) { f.save(s) } else { Ok(()) });
-            if let Err(e) = written {
-                failure = Err(e);
-                return false;
+    let mut driver = Driver::begin(sim, folder, opts)?;
+    while driver.advance(sim, between) {}
+    driver.finish(sim)
+}
+
+/// [`drive`] in three parts, for a caller that must give the simulation up between steps
+/// (Python, whose callbacks read it): [`Driver::begin`], [`Driver::advance`] until it returns
+/// false, [`Driver::finish`]. The simulation is lent to each call, not held, and every call
+/// must be given the same one.
+pub struct Driver<'f> {
+    folder: Option<&'f mut Folder>,
+    opts: RunOptions,
+    schedule: Option<Schedule>,
+    bar: indicatif::ProgressBar,
+    start: Instant,
+    steps0: u64,
+    good_steps: u64,
+    run: Result<()>,
+    failure: Result<()>,
+    stopped: bool,
+    done: bool,
+}
+
+impl<'f> Driver<'f> {
+    /// Open the run: the first frame, and the replay-origin checkpoint when the run does not
+    /// start from its scene.
+    pub fn begin<const D: usize>(
+        sim: &mut Simulation<D>,
+        mut folder: Option<&'f mut Folder>,
+        opts: &RunOptions,
+    ) -> Result<Self> {
+        let schedule =
+            folder.as_deref().map(|f| Schedule::new(sim.time, opts.checkpoint_every.unwrap_or(f.output.interval)));
+        if let Some(f) = folder.as_deref_mut() {
+            f.started = Instant::now();
+            // A resumed folder already holds the frame of its checkpoint's state.
+            if f.saved_at != Some(sim.n_steps) {
+                f.output.maybe_write(sim, true)?;
+            }
+            // A run that starts past step 0 with no checkpoint (a Python simulation stepped
+            // before `run(out=...)`), or from a state the caller changed, is not the scene's
+            // start: checkpoint it as the replay origin.
+            if f.saved_at.is_none() && (sim.n_steps > 0 || !f.start_is_scene) {
+                f.save(sim)?;
             }
         }
-        bar.set_position((1000.0 * s.time / t_end) as u64);
-        bar.set_message(format!("{:.4e} s", s.time));
-        if between(s) == Control::Stop {
-            stopped = true;
+        Ok(Self {
+            folder,
+            opts: opts.clone(),
+            schedule,
+            bar: progress_bar(opts.progress_bar),
+            start: Instant::now(),
+            steps0: sim.n_steps,
+            good_steps: sim.n_steps,
+            run: Ok(()),
+            failure: Ok(()),
+            stopped: false,
+            done: false,
+        })
+    }
+
+    /// Step until the run ends or `between` asks to stop or pause; true while steps remain
+    /// (after a [`Control::Pause`]), false once the run is over.
+    pub fn advance<const D: usize>(
+        &mut self,
+        sim: &mut Simulation<D>,
+        between: &mut dyn FnMut(&Simulation<D>) -> Control,
+    ) -> bool {
+        if self.done {
             return false;
         }
-        true
-    });
-    bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-    let steps = sim.n_steps - steps0;
-    let Some(f) = folder else {
-        run.and(failure)?;
-        return Ok(if stopped { Outcome::Stopped } else { Outcome::Completed });
-    };
-    let status = match (&run, &failure) {
-        (Err(e), _) | (Ok(()), Err(e)) => format!("failed: {e}"),
-        _ if stopped => "interrupted".to_string(),
-        _ => "completed".to_string(),
-    };
-    if run.is_ok() && failure.is_ok() {
-        // The final state is always checkpointed: a stopped run resumes from it, a completed
-        // one can be extended with --resume DIR --t-end T. The checkpoint is taken before the
-        // closing frame, which is off the output schedule when the run was stopped: a resumed
-        // run writes its next scheduled frame over it, so its series is an unstopped run's.
-        failure = f.save_final(sim).and_then(|()| f.output.maybe_write(sim, true).map(drop));
-    } else if matches!(run, Err(Error::Numerical { .. })) {
-        if let Err(e) = f.save_last_good(sim, good_steps, t_end) {
-            report(format_args!("sphjet: could not checkpoint the last good state: {e}"));
+        let t_end = self.opts.t_end;
+        let remaining = self.opts.max_steps.map(|m| m.saturating_sub(sim.n_steps - self.steps0));
+        let mut paused = false;
+        let (folder, schedule, bar) = (&mut self.folder, &mut self.schedule, &self.bar);
+        let (good_steps, failure, stopped) = (&mut self.good_steps, &mut self.failure, &mut self.stopped);
+        self.run = sim.run_until(t_end, remaining, |s| {
+            *good_steps = s.n_steps;
+            if let (Some(f), Some(sch)) = (folder.as_deref_mut(), schedule.as_mut()) {
+                let written =
+                    f.output.maybe_write(s, false).and_then(|_| if sch.due(s.time) { f.save(s) } else { Ok(()) });
+                if let Err(e) = written {
+                    *failure = Err(e);
+                    return false;
+                }
+            }
+            bar.set_position((1000.0 * s.time / t_end) as u64);
+            bar.set_message(format!("{:.4e} s", s.time));
+            match between(s) {
+                Control::Continue => true,
+                Control::Stop => {
+                    *stopped = true;
+                    false
+                }
+                Control::Pause => {
+                    paused = true;
+                    false
+                }
+            }
+        });
+        self.done = !paused || self.run.is_err() || self.failure.is_err();
+        !self.done
+    }
+
+    /// Stop the run at this step boundary (as [`Control::Stop`] does), from outside `advance`.
+    pub fn stop(&mut self) {
+        self.stopped = true;
+        self.done = true;
+    }
+
+    /// Close the run: the final checkpoint and frame (or the last good state after a fault),
+    /// summary.json, crossings.npy and the gauges.
+    pub fn finish<const D: usize>(self, sim: &mut Simulation<D>) -> Result<Outcome> {
+        let Self { folder, opts, bar, start, steps0, good_steps, run, mut failure, stopped, .. } = self;
+        let t_end = opts.t_end;
+        bar.finish_and_clear();
+        let wall = start.elapsed().as_secs_f64();
+        let steps = sim.n_steps - steps0;
+        let Some(f) = folder else {
+            run.and(failure)?;
+            return Ok(if stopped { Outcome::Stopped } else { Outcome::Completed });
+        };
+        let status = match (&run, &failure) {
+            (Err(e), _) | (Ok(()), Err(e)) => format!("failed: {e}"),
+            _ if stopped => "interrupted".to_string(),
+            _ => "completed".to_string(),
+        };
+        if run.is_ok() && failure.is_ok() {
+            // The final state is always checkpointed: a stopped run resumes from it, a completed
+            // one can be extended with --resume DIR --t-end T. The checkpoint is taken before the
+            // closing frame, which is off the output schedule when the run was stopped: a resumed
+            // run writes its next scheduled frame over it, so its series is an unstopped run's.
+            failure = f.save_final(sim).and_then(|()| f.output.maybe_write(sim, true).map(drop));
+        } else if matches!(run, Err(Error::Numerical { .. })) {
+            if let Err(e) = f.save_last_good(sim, good_steps, t_end) {
+                report(format_args!("sphjet: could not checkpoint the last good state: {e}"));
+            }
         }
+        write_summary(sim, &f.output, &opts, (wall, f.wall_total()), steps, &status)?;
+        if sim.scene.probes.is_some() {
+            let rows = crossing_rows(&sim.sources.crossings);
+            write_npy(&f.output.dir.join("crossings.npy"), &rows, CROSSING_COLUMNS.len())?;
+        }
+        if !sim.gauges.is_empty() {
+            crate::io::write_gauges(&sim.gauges, &f.output.dir, D)?;
+        }
+        run.and(failure)?;
+        report(format_args!(
+            "sphjet: {} {status}: {} particles, {steps} steps to t = {:.4e} s in {wall:.2} s ({:.3e} particle-steps/s, {} threads), {} frames in {}",
+            sim.scene.name,
+            sim.n_particles(),
+            sim.time,
+            sim.n_particles() as f64 * steps as f64 / wall.max(1e-12),
+            opts.threads,
+            f.output.n_frames(),
+            f.dir().display()
+        ));
+        if stopped {
+            report(format_args!("sphjet: resume with: sphjet run --resume {}", f.dir().display()));
+            return Ok(Outcome::Stopped);
+        }
+        Ok(Outcome::Completed)
     }
-    write_summary(sim, &f.output, opts, (wall, f.wall_total()), steps, &status)?;
-    if sim.scene.probes.is_some() {
-        let rows = crossing_rows(&sim.sources.crossings);
-        write_npy(&f.output.dir.join("crossings.npy"), &rows, CROSSING_COLUMNS.len())?;
-    }
-    if !sim.gauges.is_empty() {
-        crate::io::write_gauges(&sim.gauges, &f.output.dir, D)?;
-    }
-    run.and(failure)?;
-    report(format_args!(
-        "sphjet: {} {status}: {} particles, {steps} steps to t = {:.4e} s in {wall:.2} s ({:.3e} particle-steps/s, {} threads), {} frames in {}",
-        sim.scene.name,
-        sim.n_particles(),
-        sim.time,
-        sim.n_particles() as f64 * steps as f64 / wall.max(1e-12),
-        opts.threads,
-        f.output.n_frames(),
-        f.dir().display()
-    ));
-    if stopped {
-        report(format_args!("sphjet: resume with: sphjet run --resume {}", f.dir().display()));
-        return Ok(Outcome::Stopped);
-    }
-    Ok(Outcome::Completed)
 }
 
 fn write_summary<const D: usize>(

@@ -363,14 +363,21 @@ impl<const D: usize> Simulation<D> {
             src.update(p);
         }
         self.evaluate()?;
+        // The closing half kick. The pressure the evaluation used was that of the predicted
+        // density; the state at t + Δt carries the pressure of its own density, so that
+        // `pressure`, the frames and the gauges agree (the next evaluation recomputes it anyway).
         let p = &mut self.particles;
+        let eos = self.model.eos;
         let (a, drho, kind) = (&p.a, &p.drho, &p.kind);
-        p.v.par_iter_mut().zip(p.rho.par_iter_mut()).enumerate().for_each(|(i, (v, rho))| {
-            if kind[i] == Kind::Fluid {
-                *v += a[i] * half;
-                *rho += drho[i] * half;
-            }
-        });
+        p.v.par_iter_mut().zip(p.rho.par_iter_mut()).zip(p.p.par_iter_mut()).enumerate().for_each(
+            |(i, ((v, rho), pressure))| {
+                if kind[i] == Kind::Fluid {
+                    *v += a[i] * half;
+                    *rho += drho[i] * half;
+                    *pressure = eos.pressure(*rho);
+                }
+            },
+        );
         self.time += dt;
         self.n_steps += 1;
         self.check_finite()?;
@@ -614,7 +621,6 @@ impl<const D: usize> Simulation<D> {
         for i in 0..p.len() {
             if p.kind[i] == Kind::Fluid {
                 p.v[i] = v[i];
-                p.v_eval[i] = v[i];
             }
         }
         self.re_evaluate()
@@ -622,13 +628,16 @@ impl<const D: usize> Simulation<D> {
 
     /// Replace the fluid particles' densities (wall and nozzle rows are ignored); the pressure
     /// follows from the equation of state. Each must be positive and within guards.density_band.
+    /// Each particle keeps its volume m/ρ, so its mass becomes ρ·V (as a particle built with
+    /// that density has); the mass balance's initial mass follows.
     pub fn set_fluid_density(&mut self, rho: &[f64]) -> Result<()> {
         self.check_rows("density", rho.len())?;
         self.apply_fluid_density("density", rho)
     }
 
     /// Replace the fluid particles' pressures (wall and nozzle rows are ignored) through the
-    /// inverse equation of state: the density is set, and the pressure is the EOS's of it.
+    /// inverse equation of state: the density is set (with the mass, as by
+    /// [`Simulation::set_fluid_density`]), and the pressure is the EOS's of it.
     pub fn set_fluid_pressure(&mut self, pressure: &[f64]) -> Result<()> {
         self.check_rows("pressure", pressure.len())?;
         let rho = builder::densities_from_pressures("pressure", pressure, &self.model.eos)?;
@@ -642,12 +651,16 @@ impl<const D: usize> Simulation<D> {
             kind[i] == Kind::Fluid
         })?;
         let p = &mut self.particles;
+        let mut added = 0.0;
         for i in 0..p.len() {
             if p.kind[i] == Kind::Fluid {
+                let m = rho[i] * (p.m[i] / p.rho[i]);
+                added += m - p.m[i];
+                p.m[i] = m;
                 p.rho[i] = rho[i];
-                p.rho_eval[i] = rho[i];
             }
         }
+        self.sources.balance.initial += added;
         self.re_evaluate()
     }
 
@@ -661,8 +674,16 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    /// After the state was set from outside: the rates, the guards and Δt again.
+    /// After the state was set from outside: the rates, the guards and Δt again, evaluated at
+    /// the state as it is now (not at the last step's prediction).
     fn re_evaluate(&mut self) -> Result<()> {
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            if p.kind[i] == Kind::Fluid {
+                p.v_eval[i] = p.v[i];
+                p.rho_eval[i] = p.rho[i];
+            }
+        }
         self.evaluate()?;
         self.check_finite()?;
         self.dt = self.next_dt();

@@ -18,7 +18,15 @@ from os import PathLike
 from typing import Any, Callable
 
 from . import _core
-from ._core import CROSSING_COLUMNS, SimulationError, lattice_shear_moduli, scene_descriptions, scenes, show_scene
+from ._core import (
+    CROSSING_COLUMNS,
+    SimulationError,
+    lattice_shear_moduli,
+    scene_descriptions,
+    scenes,
+    set_threads,
+    show_scene,
+)
 from .kind import Kind
 from .post import post_process
 
@@ -30,6 +38,7 @@ __all__ = [
     "lattice_shear_moduli",
     "scenes",
     "scene_descriptions",
+    "set_threads",
     "show_scene",
     "sweep",
     "__version__",
@@ -44,17 +53,23 @@ class Simulation(_core.Simulation):
     ``overrides`` takes the same keys as ``sphjet run --set``: ``dx``, ``h_over_dx``,
     ``kernel``, ``cfl``, ``p0_factor``, ``t_end`` or any dotted path such as
     ``"terms.xsph.enabled"``.
+
+    ``threads``: the worker threads of this simulation (1 to 4× the cores); by default those
+    of ``sphjet.set_threads``, else all cores (or ``RAYON_NUM_THREADS``). Results are
+    bit-identical for any thread count.
     """
 
     @classmethod
-    def from_scene(cls, name_or_path: str | PathLike, overrides: dict | None = None) -> "Simulation":
+    def from_scene(
+        cls, name_or_path: str | PathLike, overrides: dict | None = None, *, threads: int | None = None
+    ) -> "Simulation":
         """Build the simulation of a built-in scene name or a TOML scene file."""
-        return cls(str(name_or_path), overrides)
+        return cls(str(name_or_path), overrides, threads=threads)
 
     @classmethod
-    def from_toml(cls, text: str, overrides: dict | None = None) -> "Simulation":
+    def from_toml(cls, text: str, overrides: dict | None = None, *, threads: int | None = None) -> "Simulation":
         """Build from scene TOML text."""
-        return cls(None, overrides, toml=text)
+        return cls(None, overrides, toml=text, threads=threads)
 
     @classmethod
     def from_particles(
@@ -63,22 +78,25 @@ class Simulation(_core.Simulation):
         fluid: dict | None = None,
         walls: dict | None = None,
         overrides: dict | None = None,
+        *,
+        threads: int | None = None,
     ) -> "Simulation":
         """Build a scene (as ``from_scene``) with particles from numpy arrays added to its
         own blocks and walls.
 
         ``fluid``: ``positions`` (N × dim), and optionally ``velocities`` (N × dim, default
         0), ``density`` or ``pressure`` (N; not both; default ρ0) and ``mass`` (N, default
-        ρ dx^dim). ``walls``: ``positions`` and optionally ``velocities`` (a prescribed wall
+        ρ dx^dim, with ρ the given density or that of the given pressure: the rule the
+        ``density`` and ``pressure`` setters follow too). ``walls``: ``positions`` and optionally ``velocities`` (a prescribed wall
         velocity). Every array is checked: shape, dtype, finite values, inside the domain, no
         two particles at one position; an error names the key (``fluid.pressure``).
         """
-        return cls(str(scene), overrides, fluid=fluid, walls=walls)
+        return cls(str(scene), overrides, fluid=fluid, walls=walls, threads=threads)
 
     @classmethod
-    def load(cls, path: str | PathLike) -> "Simulation":
+    def load(cls, path: str | PathLike, *, threads: int | None = None) -> "Simulation":
         """Continue a run from a checkpoint written by ``save`` or by ``sphjet run`` (bit-identically)."""
-        return cls(checkpoint=str(path))
+        return cls(checkpoint=str(path), threads=threads)
 
     def run(
         self,
@@ -96,8 +114,16 @@ class Simulation(_core.Simulation):
         With ``out``, write the folder ``sphjet run`` writes, post-processing included
         (``sphjet.post.post_process``); see ``sphjet._core.Simulation.run``. ``callback(state)``
         is called after every step whose number is a multiple of ``every``, with a
-        ``sphjet._core.StepState`` (time, dt, n_steps and copies of the particle arrays); an
-        exception in it stops the run at that step boundary, the state intact, and is raised.
+        ``sphjet._core.StepState`` (time, dt, n_steps, copies of the particle arrays, the
+        gauges so far and the diagnostics); an exception in it stops the run at that step
+        boundary, the state intact, and is raised. The callback (and a ``progress`` callable)
+        may read this simulation too (``sim.time``, its arrays, ``gauges()``,
+        ``diagnostics()``, ``save``); changing it (a setter, ``step``, ``run``) raises
+        RuntimeError. Neither changes the run: its steps are those of a run without them.
+
+        The last step is shortened to land on ``t_end`` exactly, so a run in pieces
+        (``run(t_end=a)`` then ``run(t_end=b)``) is not step for step the run to ``b``: use
+        ``callback`` to watch a run, or ``max_steps``, which never shortens a step.
         """
         try:
             super().run(t_end, max_steps, out, progress, checkpoint_every, force, callback, every)

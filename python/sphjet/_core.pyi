@@ -32,11 +32,14 @@ class Simulation:
         checkpoint: str | PathLike[str] | None = None,
         fluid: dict[str, npt.ArrayLike] | None = None,
         walls: dict[str, npt.ArrayLike] | None = None,
+        threads: int | None = None,
     ) -> None:
         """``scene`` is a built-in name or a TOML path, or ``toml`` holds the scene text;
         ``overrides`` maps keys (as for ``sphjet run --set``) to values. ``checkpoint``: a
         saved state instead (no scene with it). ``fluid`` and ``walls``: particles from arrays
-        (see ``sphjet.Simulation.from_particles``)."""
+        (see ``sphjet.Simulation.from_particles``). ``threads``: this simulation's worker
+        threads, 1 to 4× the cores (default: ``set_threads``'s, else all cores or
+        ``RAYON_NUM_THREADS``)."""
     def save(self, path: str | PathLike[str]) -> None:
         """Save the complete state to ``path`` (atomically); ``Simulation.load(path)``
         continues it bit-identically."""
@@ -59,11 +62,16 @@ class Simulation:
         ``out/checkpoint.sphjet`` every ``checkpoint_every`` simulated seconds: default at every
         frame, 0 only at the end). A folder holding another run is refused unless
         ``force=True``. ``callback(state)`` is called after every ``every`` steps with a
-        ``StepState``. Ctrl-C stops at a step boundary with KeyboardInterrupt, the state
+        ``StepState``; it and a ``progress`` callable may read the simulation (not change it:
+        RuntimeError), and neither changes the steps. The last step is shortened to land on
+        ``t_end``. Ctrl-C stops at a step boundary with KeyboardInterrupt, the state
         consistent."""
     def write_vtu(self, path: str | PathLike[str]) -> None:
         """Write the particles to ``path`` as a VTU file (atomically), the same file as a frame
         of ``run(out=...)``: velocity, density, pressure, mass, kind, id, origin, flags."""
+    @property
+    def threads(self) -> int:
+        """The worker threads this simulation steps with."""
     @property
     def time(self) -> float:
         """Simulated time (s)."""
@@ -94,14 +102,18 @@ class Simulation:
     def velocities(self, v: npt.ArrayLike) -> None: ...
     @property
     def density(self) -> npt.NDArray[np.float64]:
-        """Densities, N (a copy). Setting it replaces the fluid densities; the pressure follows
-        from the equation of state."""
+        """Densities at ``time``, N (a copy). Setting it replaces the fluid densities; the
+        pressure follows from the equation of state, and each particle keeps its volume m/ρ,
+        so its mass becomes ρ·V (as ``from_particles`` gives it)."""
     @density.setter
     def density(self, rho: npt.ArrayLike) -> None: ...
     @property
     def pressure(self) -> npt.NDArray[np.float64]:
-        """Pressures, N (a copy). Setting it replaces the fluid pressures through the inverse
-        equation of state (the density is what is stored)."""
+        """Pressures at ``time``, N (a copy): for fluid the equation of state of ``density``;
+        for walls Adami's extrapolation from the fluid at the last evaluation (the predicted
+        state of the step's end); 0 for nozzle buffers. Setting it replaces the fluid pressures
+        through the inverse equation of state (the density, and the mass ρ·V, as the
+        ``density`` setter)."""
     @pressure.setter
     def pressure(self, p: npt.ArrayLike) -> None: ...
     @property
@@ -143,6 +155,10 @@ class Simulation:
 class StepState:
     """The state after a step, as run(callback=f) gives it to f: copies."""
 
+    #: The gauges' samples so far, as ``Simulation.gauges()``.
+    gauges: dict[str, npt.NDArray[np.float64]]
+    #: The diagnostics of this state, as ``Simulation.diagnostics()``.
+    diagnostics: dict[str, Any]
     time: float
     dt: float
     n_steps: int
@@ -156,6 +172,9 @@ class StepState:
 
 def scenes() -> list[str]:
     """Names of the built-in scenes."""
+def set_threads(n: int | None) -> None:
+    """The worker threads (1 to 4× the cores) of every simulation not given its own
+    ``threads=``, from its next call on; None: back to all cores (or ``RAYON_NUM_THREADS``)."""
 def scene_descriptions() -> list[tuple[str, str]]:
     """(name, one-line description) of each built-in scene."""
 def show_scene(scene: str, overrides: dict[str, Any] | None = None) -> str:

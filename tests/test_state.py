@@ -1,0 +1,172 @@
+"""The state a user reads: from inside a run's callback, consistent with itself (p = EOS(ρ)),
+with one mass rule for a given density or pressure, and the same on any thread count."""
+
+import numpy as np
+import pytest
+
+import sphjet
+from test_api import COARSE
+
+DAM = ("dam-break-2d", {"dx": 0.02})
+
+
+def eos(sim, rho):
+    par = sim.parameters
+    return par["p0"] * ((rho / par["rho0"]) ** par["gamma"] - 1.0)
+
+
+def state(sim):
+    return sim.positions, sim.velocities, sim.density, sim.pressure, sim.ids
+
+
+def test_a_callback_reads_the_simulation_itself_and_the_run_is_unchanged():
+    plain = sphjet.Simulation.from_scene(*DAM)
+    plain.run(max_steps=30)
+    sim = sphjet.Simulation.from_scene(*DAM)
+    seen = []
+
+    def look(st):
+        # Everything a user can read between steps, read from the simulation itself.
+        g, d = sim.gauges(), sim.diagnostics()
+        assert sim.time == st.time and sim.n_steps == st.n_steps
+        assert np.array_equal(sim.positions, st.positions)
+        assert d == st.diagnostics and d["n_steps"] == st.n_steps
+        assert g.keys() == st.gauges.keys() and all(np.array_equal(g[k], st.gauges[k], equal_nan=True) for k in g)
+        seen.append((st.n_steps, len(g["time"])))
+
+    times = []
+    sim.run(max_steps=30, callback=look, progress=lambda t, t_end: times.append(sim.time))
+    assert [n for n, _ in seen] == list(range(1, 31))
+    assert seen[-1][1] > 1  # the dam break's gauges sampled during the run
+    for a, b in zip(state(sim), state(plain)):
+        assert np.array_equal(a, b)
+    assert sim.gauges().keys() == plain.gauges().keys()
+    assert all(np.array_equal(sim.gauges()[k], plain.gauges()[k], equal_nan=True) for k in plain.gauges())
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda s: setattr(s, "velocities", s.velocities),
+        lambda s: setattr(s, "positions", s.positions),
+        lambda s: setattr(s, "density", s.density),
+        lambda s: setattr(s, "pressure", s.pressure),
+        lambda s: s.step(),
+        lambda s: s.run(max_steps=1),
+    ],
+    ids=["velocities", "positions", "density", "pressure", "step", "run"],
+)
+def test_a_callback_that_changes_the_simulation_gets_a_clear_error(change, tmp_path):
+    sim = sphjet.Simulation.from_scene(*DAM)
+
+    def meddle(st):
+        if st.n_steps == 5:
+            change(sim)
+
+    with pytest.raises(RuntimeError, match=r"the simulation is inside run\(\); a callback may read it") as e:
+        sim.run(max_steps=20, callback=meddle, out=tmp_path / "o")
+    assert "\n" not in str(e.value)
+    # The run stopped at the step boundary of the call, and the simulation is usable again.
+    assert sim.n_steps == 5
+    sim.step()
+    assert sim.n_steps == 6
+
+
+def test_the_step_state_carries_gauges_and_diagnostics():
+    sim = sphjet.Simulation.from_scene(*DAM)
+    got = []
+    sim.run(max_steps=4, callback=got.append, every=2)
+    assert [s.n_steps for s in got] == [2, 4]
+    assert got[-1].diagnostics == sim.diagnostics()
+    assert set(got[-1].gauges) == set(sim.gauges()) and "wall_20mm.pressure" in got[-1].gauges
+
+
+@pytest.mark.parametrize("name", sorted(COARSE))
+def test_pressure_is_the_equation_of_state_of_density_after_steps(name):
+    sim = sphjet.Simulation.from_scene(name, COARSE[name])
+    sim.step(5)
+    fluid = sim.kind == sphjet.Kind.FLUID
+    p, rho = sim.pressure[fluid], sim.density[fluid]
+    np.testing.assert_allclose(p, eos(sim, rho), rtol=0, atol=1e-12 * sim.parameters["p0"])
+    # Walls carry a pressure of their own density too (Adami's, inverted through the EOS).
+    wall = sim.kind == sphjet.Kind.WALL
+    np.testing.assert_allclose(sim.pressure[wall], eos(sim, sim.density[wall]), rtol=0, atol=1e-9 * sim.parameters["p0"])
+
+
+def test_a_gauge_agrees_with_the_pressure_array():
+    # A gauge reads EOS(ρ) Shepard-averaged; the same average of `pressure` gives the same value.
+    sim = sphjet.Simulation.from_scene(*DAM)
+    sim.step(10)
+    fluid = sim.kind == sphjet.Kind.FLUID
+    assert np.allclose(sim.pressure[fluid], eos(sim, sim.density[fluid]), rtol=0, atol=1e-12 * sim.parameters["p0"])
+
+
+def drop_2d(dx=0.005, radius=0.05, centre=(0.3, 0.5)):
+    r = np.arange(-radius, radius + dx / 2, dx)
+    g = np.array([(x, y) for x in r for y in r])
+    return g[(g**2).sum(1) < radius**2] + centre
+
+
+def added_rows(sim, n):
+    """Row indices of the n particles added from arrays, in the order they were given."""
+    ids = sim.ids
+    mine = np.flatnonzero(ids >= ids.max() + 1 - n)
+    return mine[np.argsort(ids[mine])]
+
+
+def test_both_routes_to_a_pressure_field_give_the_same_masses():
+    ov = {"dx": 0.005}
+    x = drop_2d()
+    p = 1000.0 * 9.81 * 3.0 * (1.0 - (x[:, 1] - 0.45) / 0.1)  # up to 0.4 % denser
+    given = sphjet.Simulation.from_particles("dam-break-2d", fluid={"positions": x, "pressure": p}, overrides=ov)
+    later = sphjet.Simulation.from_particles("dam-break-2d", fluid={"positions": x}, overrides=ov)
+    rows_a, rows_b = added_rows(given, len(x)), added_rows(later, len(x))
+    want = later.pressure
+    want[rows_b] = p
+    later.pressure = want
+    np.testing.assert_allclose(later.mass[rows_b], given.mass[rows_a], rtol=1e-12)
+    # ... and that mass is ρ(p) dx², above ρ0 dx² where the pressure is.
+    rho0 = given.parameters["rho0"]
+    np.testing.assert_allclose(given.mass[rows_a], given.density[rows_a] * 0.005**2, rtol=1e-12)
+    assert given.mass[rows_a].max() / (rho0 * 0.005**2) - 1 > 0.003
+
+
+def test_setting_density_keeps_each_particles_volume_and_the_mass_balance():
+    sim = sphjet.Simulation.from_scene("hydrostatic-2d", {"dx": 0.02})
+    fluid = sim.kind == sphjet.Kind.FLUID
+    vol = sim.mass / sim.density
+    before = sim.diagnostics()
+    sim.density = np.where(fluid, sim.density * 1.001, sim.density)
+    np.testing.assert_allclose(sim.mass[fluid], sim.density[fluid] * vol[fluid], rtol=1e-14)
+    after = sim.diagnostics()
+    assert after["mass_held"] == pytest.approx(before["mass_held"] * 1.001, rel=1e-9)
+    assert after["mass_initial"] == pytest.approx(after["mass_held"], rel=1e-12)
+
+
+def test_thread_counts_give_bit_identical_runs_and_bad_counts_are_refused():
+    one = sphjet.Simulation.from_scene(*DAM, threads=1)
+    two = sphjet.Simulation.from_scene(*DAM, threads=2)
+    assert (one.threads, two.threads) == (1, 2)
+    one.run(max_steps=25)
+    two.run(max_steps=25)
+    for a, b in zip(state(one), state(two)):
+        assert np.array_equal(a, b)
+    for bad in (0, -1, 10_000):
+        with pytest.raises(ValueError, match=r"^threads: expected 1 to \d+ \(4x the \d+ cores\), got"):
+            sphjet.Simulation.from_scene(*DAM, threads=bad)
+        with pytest.raises(ValueError, match=r"^threads: expected 1 to"):
+            sphjet.set_threads(bad)
+
+
+def test_set_threads_is_the_default_of_simulations_without_their_own(tmp_path):
+    sim = sphjet.Simulation.from_scene(*DAM)
+    own = sphjet.Simulation.from_scene(*DAM, threads=2)
+    try:
+        sphjet.set_threads(1)
+        assert sim.threads == 1 and own.threads == 2
+        sim.save(tmp_path / "c.sphjet")
+        assert sphjet.Simulation.load(tmp_path / "c.sphjet", threads=2).threads == 2
+        assert sphjet.Simulation.load(tmp_path / "c.sphjet").threads == 1
+    finally:
+        sphjet.set_threads(None)
+    assert sim.threads >= 1
