@@ -170,3 +170,13 @@ def test_set_threads_is_the_default_of_simulations_without_their_own(tmp_path):
     finally:
         sphjet.set_threads(None)
     assert sim.threads >= 1
+
+
+def test_a_progress_callable_reads_the_simulation_during_the_run():
+    sim = sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.01})
+    seen = []
+    # Reported every 500 ms while running, and once at the end.
+    sim.run(t_end=0.3, progress=lambda t, t_end: seen.append((t, sim.time, sim.diagnostics()["time"])))
+    assert len(seen) >= 2, "the run was too short to report during it"
+    assert all(t == time == d for t, time, d in seen)
+    assert seen[0][0] < seen[-1][0] == sim.time
