@@ -194,6 +194,11 @@ fn permute_f64(v: &mut [f64], perm: &[u32], scratch: &mut Vec<u64>) {
 }
 
 impl<const D: usize> Particles<D> {
+    /// Each particle's volume m/ρ.
+    pub fn volumes(&self) -> Vec<f64> {
+        self.m.iter().zip(&self.rho).map(|(m, rho)| m / rho).collect()
+    }
+
     pub fn len(&self) -> usize {
         self.x.len()
     }

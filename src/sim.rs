@@ -160,7 +160,7 @@ impl<const D: usize> Simulation<D> {
         let sources = Sources::build(&scene, &mut particles)?;
         let mut sim = Self::assemble(scene, model, particles, sources);
         if !added.is_empty() {
-            let d = disorder::measure_unsorted(&sim.spec, &sim.particles.x, &sim.particles.kind, sim.scene.dx)?;
+            let d = disorder::measure_unsorted(&sim.spec, &sim.particles.x, &sim.particles.kind, &sim.particles.volumes(), sim.scene.dx)?;
             if d.min_pair_distance_over_dx == 0.0 {
                 return Err(Error::input(
                     if added.fluid_positions.is_empty() { "walls.positions" } else { "fluid.positions" },
@@ -391,13 +391,14 @@ impl<const D: usize> Simulation<D> {
         self.gauges.evaluate(&self.model, &periodic, &self.planes, &self.particles)
     }
 
-    /// guards.min_pair_fraction, when set: the fraction of fluid particles with a close neighbour.
+    /// guards.min_pair_fraction, when set: the fraction of fluid particles that are paired
+    /// (`disorder::Disorder::close_pair_fraction`).
     fn check_disorder(&self) -> Result<()> {
         let Some(limit) = self.scene.guards.min_pair_fraction else { return Ok(()) };
         // Right after a step the simulation's grid is that of the current positions, unless
         // mirror images were in it.
         let d = if self.grid_is_current() {
-            disorder::measure(&self.particles.x, &self.particles.kind, &self.grid, self.scene.dx)
+            disorder::measure(&self.particles.x, &self.particles.kind, &self.particles.volumes(), &self.grid, self.scene.dx)
         } else {
             self.disorder()
         };
@@ -405,7 +406,7 @@ impl<const D: usize> Simulation<D> {
             return Ok(());
         }
         Err(Error::numerical(format!(
-            "step {}, t = {:.6e} s: {:.1} % of the fluid particles have a neighbour closer than {} dx (the closest pair {:.3} dx apart), above guards.min_pair_fraction = {limit}: the particles are pairing up (tensile instability)",
+            "step {}, t = {:.6e} s: {:.1} % of the fluid particles have a neighbour closer than {} of their local spacing (the distance to their nearest neighbour on the far side; the closest pair {:.3} dx apart), above guards.min_pair_fraction = {limit}: the particles are pairing up (tensile instability)",
             self.n_steps,
             self.time,
             100.0 * d.close_pair_fraction,
@@ -592,7 +593,7 @@ impl<const D: usize> Simulation<D> {
         for xi in &mut wrapped {
             Grid::wrap(&self.spec, xi);
         }
-        let d = disorder::measure_unsorted(&self.spec, &wrapped, &self.particles.kind, self.scene.dx)?;
+        let d = disorder::measure_unsorted(&self.spec, &wrapped, &self.particles.kind, &self.particles.volumes(), self.scene.dx)?;
         if d.min_pair_distance_over_dx == 0.0 {
             return Err(Error::input("positions", "expected distinct positions; two fluid particles, or a fluid and a wall particle, are at the same position"));
         }
@@ -723,7 +724,7 @@ impl<const D: usize> Simulation<D> {
     /// from a checkpoint since the last step built the simulation's).
     pub fn disorder(&self) -> Disorder {
         let p = &self.particles;
-        disorder::measure_unsorted(&self.spec, &p.x, &p.kind, self.scene.dx)
+        disorder::measure_unsorted(&self.spec, &p.x, &p.kind, &p.volumes(), self.scene.dx)
             .unwrap_or(Disorder { min_pair_distance_over_dx: f64::NAN, close_pair_fraction: f64::NAN })
     }
 }
