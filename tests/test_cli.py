@@ -38,6 +38,27 @@ def test_show_output_runs_as_a_scene_file(run_cli, tmp_path):
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["n_steps"] == 3
 
 
+def test_show_is_a_complete_template_that_gives_the_same_run(run_cli, tmp_path):
+    # Every key appears: unset optional ones as commented lines that say what unset means.
+    text = run_cli("show", "dam-break-2d", "--set", "dx=0.02").stdout
+    assert "\n# min_pair_fraction = ...  # unset: " in text
+    assert "\n# reference_speed = ...  # unset: " in text
+    assert "\n# [[nozzle]]  # none: " in text
+    (tmp_path / "shown.toml").write_text(text)
+    for scene, out in (("dam-break-2d", "a"), (str(tmp_path / "shown.toml"), "b")):
+        r = run_cli("run", scene, "--set", "dx=0.02", "--max-steps", "10", "--threads", "1", "--out", str(tmp_path / out))
+        assert r.returncode == 0, r.stderr
+    a, b = tmp_path / "a", tmp_path / "b"
+    frames = sorted(p.name for p in (a / "frames").iterdir())
+    assert frames and frames == sorted(p.name for p in (b / "frames").iterdir())
+    for name in frames:
+        assert (a / "frames" / name).read_bytes() == (b / "frames" / name).read_bytes(), name
+    assert (a / "gauges.csv").read_bytes() == (b / "gauges.csv").read_bytes()
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
+    assert sa["diagnostics"] == sb["diagnostics"] and sa["n_steps"] == sb["n_steps"] == 10
+    assert (a / "scene.toml").read_text() == (b / "scene.toml").read_text() == text
+
+
 def test_run_defaults_output_folder_to_out_scene(run_cli, tmp_path):
     r = run_cli("run", "taylor-green-2d", "--set", "dx=0.1", "--max-steps", "2", "--threads", "1")
     assert r.returncode == 0, r.stderr

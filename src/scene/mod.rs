@@ -10,12 +10,14 @@
 //!   string shortcut;
 //! - `load`: built-in scenes, files, and parsing into a [`Scene`];
 //! - `validate`: the checks, table by table;
-//! - [`reference`]: docs/scene-file.md, generated from the schema and the checks' bounds.
+//! - [`reference`]: docs/scene-file.md, generated from the schema and the checks' bounds;
+//! - `template`: the scene as a complete template, every key shown (`Scene::to_toml`).
 
 mod load;
 mod overrides;
 pub mod reference;
 mod schema;
+mod template;
 mod validate;
 
 pub use load::{builtin_scenes, scene_source, BUILTIN};

@@ -15,7 +15,7 @@ use crate::kernel::KernelKind;
 use serde::de::{value::Error as DeError, DeserializeOwned, IntoDeserializer};
 
 /// The schema's source, whose fields and `///` comments the page lists.
-const SCHEMA: &str = include_str!("schema.rs");
+pub(super) const SCHEMA: &str = include_str!("schema.rs");
 
 /// The command that writes docs/scene-file.md.
 pub const COMMAND: &str = "sphjet scene-reference > docs/scene-file.md";
@@ -141,7 +141,7 @@ pub const KEYS: &[(&str, &str, Bound)] = &[
 
 /// A scene that gives only the keys that have no default, and every optional table, so that
 /// serialising it shows every default.
-const MINIMAL: &str = r#"
+pub(super) const MINIMAL: &str = r#"
 name = "minimal"
 dim = 3
 dx = 0.01
@@ -169,16 +169,16 @@ position = 0.0
 "#;
 
 /// A struct or enum of schema.rs: its `///` comment and its fields or variants.
-struct Item {
-    name: String,
-    doc: String,
-    is_enum: bool,
+pub(super) struct Item {
+    pub name: String,
+    pub doc: String,
+    pub is_enum: bool,
     /// (name, type, `///` comment, attributes).
-    members: Vec<(String, String, String, String)>,
+    pub members: Vec<(String, String, String, String)>,
 }
 
 /// The structs and enums of `src`, read line by line (the layout rustfmt gives them).
-fn items(src: &str) -> Vec<Item> {
+pub(super) fn items(src: &str) -> Vec<Item> {
     let (mut items, mut doc, mut attrs) = (Vec::new(), Vec::<&str>::new(), String::new());
     let mut current: Option<Item> = None;
     for line in src.lines() {
@@ -220,9 +220,21 @@ fn items(src: &str) -> Vec<Item> {
 }
 
 /// The value of `name = "..."` in an attribute line.
-fn attr<'a>(attrs: &'a str, name: &str) -> Option<&'a str> {
+pub(super) fn attr<'a>(attrs: &'a str, name: &str) -> Option<&'a str> {
     let at = attrs.find(&format!("{name} = \""))? + name.len() + 4;
     attrs[at..].split('"').next()
+}
+
+/// The value a key has when its `skip_serializing_if` left it out of the serialised scene,
+/// for the predicates that hold for one value only (`Vec::is_empty` and `Option::is_none`
+/// leave a key unset instead).
+pub(super) fn skipped_value(attrs: &str) -> Option<&'static str> {
+    match attr(attrs, "skip_serializing_if")? {
+        "is_false" => Some("false"),
+        "is_zero" => Some("0.0"),
+        "is_box" => Some("\"box\""),
+        _ => None,
+    }
 }
 
 /// serde's kebab-case of a variant name: `CylinderX` → `cylinder-x`.
@@ -328,7 +340,7 @@ struct Walk<'a> {
     used: Vec<&'static str>,
 }
 
-fn find_item<'a>(items: &'a [Item], name: &str) -> Option<&'a Item> {
+pub(super) fn find_item<'a>(items: &'a [Item], name: &str) -> Option<&'a Item> {
     items.iter().find(|i| i.name == name)
 }
 
@@ -366,15 +378,10 @@ impl Walk<'_> {
             } else if !attrs.contains("default") {
                 "required".to_string()
             } else {
-                let shown = here.map(|v| v.to_string()).unwrap_or_else(|| {
-                    match attr(attrs, "skip_serializing_if") {
-                        Some("Vec::is_empty") => "[]",
-                        Some("is_false") => "false",
-                        Some("is_zero") => "0.0",
-                        Some("is_box") => "\"box\"",
-                        other => panic!("{path}: no default serialised and no known skip_serializing_if ({other:?})"),
-                    }
-                    .to_string()
+                let shown = here.map(|v| v.to_string()).unwrap_or_else(|| match skipped_value(attrs) {
+                    Some(v) => v.to_string(),
+                    None if attr(attrs, "skip_serializing_if") == Some("Vec::is_empty") => "[]".to_string(),
+                    None => panic!("{path}: no default serialised and no known skip_serializing_if ({attrs})"),
                 });
                 format!("`{shown}`")
             };
@@ -445,7 +452,7 @@ pub fn markdown() -> String {
         String::new(),
         "# The scene file".into(),
         String::new(),
-        "A scene is a TOML file (or a built-in name: `sphjet scenes` lists them; `sphjet show NAME` prints one with every default filled in). Unknown keys are errors, and every error names the dotted key it is about.".into(),
+        "A scene is a TOML file (or a built-in name: `sphjet scenes` lists them; `sphjet show NAME` prints one with every key: its value or default, or a commented line saying what leaving it unset means). Unknown keys are errors, and every error names the dotted key it is about.".into(),
         String::new(),
         "- **Key**: the dotted path, as `--set KEY=VALUE` and error messages name it; `N` is the index of a table in an array of tables (`[[block]]`: `block.0.min`), from 0.".into(),
         "- **Default**: *required* keys have none (within their table, when the table is optional); *unset* keys are optional and their meaning says what their absence does.".into(),

@@ -581,8 +581,10 @@ pub struct Guards {
     /// cfl·h/c0, and viscous at the largest viscosity).
     #[serde(default = "d_min_dt_fraction")]
     pub min_dt_fraction: f64,
-    /// Largest fraction of fluid particles allowed a neighbour closer than Δx/2 (particles
-    /// pairing up: the tensile instability); off by default. Checked every step when set.
+    /// Largest fraction of fluid particles allowed to be paired (the tensile instability): with
+    /// a neighbour closer than half both their own spacing (m/ρ)^(1/dim) and the distance to
+    /// their nearest neighbour on the far side, so that a lattice reads 0 however compressed
+    /// (`close_pair_fraction` in the diagnostics); off by default. Checked every step when set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_pair_fraction: Option<f64>,
 }
@@ -817,9 +819,11 @@ pub enum MeshSide {
 }
 
 impl Scene {
-    /// The full scene as TOML, defaults included.
+    /// The full scene as TOML, a complete template: every key of the schema, set or with its
+    /// default, and the unset optional keys and absent optional tables as commented lines
+    /// (`template`). Parsing it gives this scene back.
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_else(|e| format!("# could not serialise scene: {e}\n"))
+        super::template::template(self).unwrap_or_else(|e| format!("# could not serialise scene: {e}\n"))
     }
 
     /// The reference speed of the EOS: eos.v_ref, else jet_speed (None when c0 is given).

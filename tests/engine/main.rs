@@ -20,6 +20,7 @@ mod pairs;
 mod run;
 mod scene_reference;
 mod shifting;
+mod show;
 mod surface_tension;
 mod symmetry;
 mod viscosity;
