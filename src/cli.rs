@@ -27,7 +27,7 @@ enum Command {
     Run(RunArgs),
     /// List the built-in scenes.
     Scenes,
-    /// Print a scene's full TOML, defaults included.
+    /// Print a scene as a complete TOML template: every key, set, defaulted or commented as unset.
     Show {
         scene: String,
         #[arg(long = "set", value_name = "KEY=VALUE")]

@@ -741,7 +741,7 @@ impl PySimulation {
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         py.import("json")?.call_method1("loads", (text,))
     }
-    /// The scene (defaults filled in) as TOML.
+    /// The scene as a complete TOML template (every key; unset ones commented).
     #[getter]
     fn scene_toml(&self) -> String {
         self.inner.scene().to_toml()
@@ -843,7 +843,7 @@ fn scene_descriptions() -> Vec<(String, String)> {
     builtin_scenes()
 }
 
-/// The full TOML of a scene with overrides applied, defaults included.
+/// The full TOML of a scene with overrides applied: every key, unset ones commented.
 #[pyfunction]
 #[pyo3(signature = (scene, overrides=None))]
 fn show_scene(scene: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<String> {

@@ -138,7 +138,7 @@ class Simulation:
         ``viscous_factor`` and ``terms`` (the active terms' names). A term that is off is None."""
     @property
     def scene_toml(self) -> str:
-        """The scene (defaults filled in) as TOML."""
+        """The scene as a complete TOML template (every key; unset ones commented)."""
     def diagnostics(self) -> dict[str, Any]:
         """Kinetic energy, momentum, max |ρ/ρ0 − 1|, particle counts, time, step, Δt and the
         mass balance (``mass_initial``, ``mass_in``, ``mass_out``, ``particles_initial``,
@@ -178,7 +178,7 @@ def set_threads(n: int | None) -> None:
 def scene_descriptions() -> list[tuple[str, str]]:
     """(name, one-line description) of each built-in scene."""
 def show_scene(scene: str, overrides: dict[str, Any] | None = None) -> str:
-    """The full TOML of a scene with overrides applied, defaults included."""
+    """The full TOML of a scene with overrides applied: every key, unset ones commented."""
 def cli_main(argv: list[str]) -> tuple[int, Path | None]:
     """Run the command line on ``argv`` (argv[0] is the program name): (exit status, the
     output folder of ``sphjet run`` once it was created or resumed, else None)."""
