@@ -1,20 +1,22 @@
-//! Gauges: point probes (pressure, density, velocity) and free-surface elevation, sampled on a
-//! fixed clock without changing the time-step sequence.
+//! Gauges: point probes (pressure, density, velocity), free-surface elevation and wall
+//! pressure, sampled on a fixed clock or at every step without changing the time-step sequence.
 //!
-//! Sample k is taken at t_k = k · interval. A step from t to t + Δt that passes sample times
-//! evaluates the gauges on the states at both ends and interpolates each value linearly in
-//! time; the step itself is never shortened. The samples live in the simulation (and its
-//! checkpoints), so a resumed run's gauges.csv is the unstopped run's.
+//! On a clock, sample k is taken at t_k = k · interval. A step from t to t + Δt that passes
+//! sample times evaluates the gauges on the states at both ends and interpolates each value
+//! linearly in time; the step itself is never shortened. With `interval = 0` the first sample
+//! is the state at the start and every step adds one at its end. The samples live in the
+//! simulation (and its checkpoints), so a resumed run's gauges.csv is the unstopped run's.
 //!
 //! Every evaluation visits all particles once per gauge (a brute-force search, parallel,
 //! done at most twice per sample) and sums the contributions in particle-id order, so the
 //! values do not depend on the particles' storage order or the thread count.
 
+use crate::error::{Error, Result};
 use crate::kernel::{CubicSpline, Kernel, KernelKind, WendlandC2};
 use crate::math::Vector;
 use crate::model::Model;
 use crate::particles::{Kind, Particles};
-use crate::scene::{GaugeKind, GaugeSpec, Scene};
+use crate::scene::{GaugeKind, GaugeSpec, Scene, MAX_GAUGE_SAMPLES};
 use crate::symmetry::Planes;
 use rayon::prelude::*;
 
@@ -67,23 +69,58 @@ impl Gauges {
         self.rows.len() / self.columns(dim).len()
     }
 
+    /// Whether the gauges sample every step (`interval = 0`) rather than on a clock.
+    pub fn every_step(&self) -> bool {
+        self.interval == 0.0
+    }
+
     fn sample_time(&self, k: u64) -> f64 {
         k as f64 * self.interval
     }
 
-    /// Whether a step that ends at `t_new` passes a sample time not yet taken.
+    /// Whether a step that ends at `t_new` takes a sample: every step with `interval = 0`,
+    /// else when it passes a sample time not yet taken.
     pub fn due(&self, t_new: f64) -> bool {
-        !self.is_empty() && self.sample_time(self.next) <= t_new + 1e-9 * self.interval
+        !self.is_empty() && (self.every_step() || self.sample_time(self.next) <= t_new + 1e-9 * self.interval)
     }
 
-    /// Record every sample time in (t0, t1] (and t0 itself for the first sample), linearly
-    /// interpolated between `pre` (the values at t0) and `post` (at t1).
-    pub fn record(&mut self, t0: f64, pre: &[f64], t1: f64, post: &[f64]) {
+    /// Whether a due step needs the values at its start: on a clock, to interpolate; every
+    /// step, only for the first sample (the state at the run's start).
+    pub fn needs_start(&self) -> bool {
+        !self.every_step() || self.next == 0
+    }
+
+    /// Record the samples of a step from t0 to t1: on a clock, every sample time in (t0, t1]
+    /// (and t0 itself for the first sample), linearly interpolated between `pre` (the values
+    /// at t0) and `post` (at t1); every step, t1's values (and t0's for the first sample).
+    /// `pre` is needed where [`Gauges::needs_start`] says so. An every-step run that reaches
+    /// [`MAX_GAUGE_SAMPLES`] samples is stopped with an error.
+    pub fn record(&mut self, t0: f64, pre: Option<&[f64]>, t1: f64, post: &[f64]) -> Result<()> {
+        let pre = || pre.expect("the values at the step's start, as `needs_start` asks");
+        if self.every_step() {
+            if self.next == 0 {
+                self.rows.push(t0);
+                self.rows.extend_from_slice(pre());
+                self.next += 1;
+            }
+            if self.next as f64 >= MAX_GAUGE_SAMPLES {
+                return Err(Error::input(
+                    self.interval_field(),
+                    format!(
+                        "the every-step gauges reached {MAX_GAUGE_SAMPLES:e} samples at t = {t1:e} s, the most kept in memory; expected an interval of at least time.t_end / {MAX_GAUGE_SAMPLES:e} s, or a shorter run"
+                    ),
+                ));
+            }
+            self.rows.push(t1);
+            self.rows.extend_from_slice(post);
+            self.next += 1;
+            return Ok(());
+        }
         while self.due(t1) {
             let t = self.sample_time(self.next);
             let w = if t1 > t0 { ((t - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 1.0 };
             self.rows.push(t);
-            for (a, b) in pre.iter().zip(post) {
+            for (a, b) in pre().iter().zip(post) {
                 // Exact at the ends, so a sample that falls on a step is that step's value.
                 self.rows.push(if w == 0.0 {
                     *a
@@ -95,6 +132,69 @@ impl Gauges {
             }
             self.next += 1;
         }
+        Ok(())
+    }
+
+    /// The key the clock comes from: the first gauge that states an interval.
+    fn interval_field(&self) -> String {
+        match self.specs.iter().position(|g| g.interval.is_some()) {
+            Some(i) => format!("gauge.{i}.interval"),
+            None => "time.output_interval".to_string(),
+        }
+    }
+
+    /// The checks that need the particles, made when a simulation is built: a point or
+    /// elevation gauge must not lie inside a wall (see [`inside_wall`]), a wall gauge must have
+    /// a wall particle within its kernel support, and every-step gauges must not be expected
+    /// to take more than [`MAX_GAUGE_SAMPLES`] samples (time.t_end / `dt`, the first Δt).
+    #[allow(clippy::too_many_arguments)]
+    pub fn check<const D: usize>(
+        &self,
+        model: &Model,
+        periodic: &[Option<f64>; D],
+        planes: &Planes<D>,
+        p: &Particles<D>,
+        dx: f64,
+        t_end: f64,
+        dt: f64,
+    ) -> Result<()> {
+        let space = Space { periodic, planes };
+        let support = 2.0 * model.h;
+        for (i, g) in self.specs.iter().enumerate() {
+            let at = Vector::<D>::from_fn(|a, _| g.position[a]);
+            match g.kind {
+                GaugeKind::Point | GaugeKind::Elevation if inside_wall(&space, p, &at, dx) => {
+                    return Err(Error::input(
+                        format!("gauge.{i}.position"),
+                        format!(
+                            "{:?} lies inside a wall (at least Δx/2 = {:e} m deep in the wall particles' cells), where no fluid comes; expected a point in the fluid's region or on a wall's face (kind = \"wall\" reads the pressure on the face)",
+                            g.position,
+                            0.5 * dx
+                        ),
+                    ));
+                }
+                GaugeKind::Wall if !near_wall(&space, p, &at, support) => {
+                    return Err(Error::input(
+                        format!("gauge.{i}.position"),
+                        format!(
+                            "no wall particle lies within the kernel support (2h = {support:e} m) of {:?}; expected a point on a wall's face",
+                            g.position
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+        }
+        if self.every_step() && !self.is_empty() && t_end / dt > MAX_GAUGE_SAMPLES {
+            return Err(Error::input(
+                self.interval_field(),
+                format!(
+                    "every-step gauges would take about {:.3e} samples (time.t_end / the first Δt = {t_end:e} / {dt:e} s); expected at most {MAX_GAUGE_SAMPLES:e}: an interval of at least t_end / {MAX_GAUGE_SAMPLES:e} s, or a shorter t_end",
+                    t_end / dt
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Every gauge's values on the current state, in column order (time excluded).
@@ -128,6 +228,7 @@ impl Gauges {
                     point(kernel, model, space, p, &at, g.dry_fraction.unwrap_or(DRY_FRACTION), &mut out)
                 }
                 GaugeKind::Elevation => out.push(elevation(kernel, model, space, p, &at, self.up)),
+                GaugeKind::Wall => out.push(wall(kernel, model, space, p, &at)),
             }
         }
         out
@@ -145,6 +246,7 @@ pub fn quantities(kind: GaugeKind, dim: usize) -> Vec<&'static str> {
             q
         }
         GaugeKind::Elevation => vec!["elevation"],
+        GaugeKind::Wall => vec!["pressure"],
     }
 }
 
@@ -279,4 +381,79 @@ fn elevation<K: Kernel, const D: usize>(
         }
     }
     sign * 0.5 * (above + below)
+}
+
+/// Whether `at` lies at least Δx/2 deep in the walls: the 2^D corners of the cube of side Δx
+/// centred on it (shrunk by 1e-6 Δx) each lie in the Δx cell of a wall particle or image. A
+/// point on a face, or up to Δx/2 beyond the lattice's face (a box side that is not a whole
+/// number of spacings is rounded to one), is not inside.
+fn inside_wall<const D: usize>(space: &Space<D>, p: &Particles<D>, at: &Vector<D>, dx: f64) -> bool {
+    let corners = 1u32 << D;
+    let half = 0.5 * dx * (1.0 - 1e-6);
+    let corner = |k: u32| Vector::<D>::from_fn(|a, _| at[a] + if k >> a & 1 == 1 { half } else { -half });
+    // Which corners each wall particle's cell holds, OR-ed: the same whatever the order.
+    let covered = (0..p.len())
+        .into_par_iter()
+        .filter(|&j| p.kind[j] == Kind::Wall)
+        .map(|j| {
+            let mut bits = 0u32;
+            for m in space.images() {
+                let xj = space.planes.mirror_point(m, &p.x[j]);
+                for k in 0..corners {
+                    if separation(&corner(k), &xj, space).amax() <= 0.5 * dx {
+                        bits |= 1 << k;
+                    }
+                }
+            }
+            bits
+        })
+        .reduce(|| 0, |a, b| a | b);
+    covered == (1u32 << corners) - 1
+}
+
+/// Whether a wall particle or image lies within `support` of `at`.
+fn near_wall<const D: usize>(space: &Space<D>, p: &Particles<D>, at: &Vector<D>, support: f64) -> bool {
+    (0..p.len()).into_par_iter().any(|j| {
+        p.kind[j] == Kind::Wall
+            && space.images().any(|m| {
+                separation(at, &space.planes.mirror_point(m, &p.x[j]), space).norm_squared() < support * support
+            })
+    })
+}
+
+/// The pressure on a wall face at `at`: Σ V_j W_j p̂_j / Σ V_j W_j over the wall particles
+/// and images within the support, V_j = m_j/ρ_j, where p̂_j = p_j + ρ_j g·(x_at − x_j) is the
+/// pressure wall particle j carries (Adami's extrapolation from the fluid at the last
+/// evaluation) moved to the point by the body-force term of that extrapolation, so that the
+/// wall's deeper layers do not read the hydrostatic pressure below the face. NaN with no wall
+/// particle in the support.
+fn wall<K: Kernel, const D: usize>(
+    kernel: K,
+    model: &Model,
+    space: &Space<D>,
+    p: &Particles<D>,
+    at: &Vector<D>,
+) -> f64 {
+    let g = Vector::<D>::from_iterator(model.gravity.iter().copied());
+    let support2 = kernel.support() * kernel.support();
+    let mut w: Vec<(u64, u8, f64, f64)> = (0..p.len())
+        .into_par_iter()
+        .flat_map_iter(|j| {
+            space.images().filter_map(move |m| {
+                if p.kind[j] != Kind::Wall {
+                    return None;
+                }
+                let d = separation(at, &space.planes.mirror_point(m, &p.x[j]), space);
+                let r2 = d.norm_squared();
+                let moved = p.p[j] + p.rho[j] * g.dot(&d);
+                (r2 < support2).then(|| (p.id[j], m, p.m[j] / p.rho[j] * kernel.w(r2.sqrt()), moved))
+            })
+        })
+        .collect();
+    w.sort_unstable_by_key(|c| (c.0, c.1));
+    let sum: f64 = w.iter().map(|c| c.2).sum();
+    if sum == 0.0 {
+        return f64::NAN;
+    }
+    w.iter().map(|c| c.2 * c.3).sum::<f64>() / sum
 }

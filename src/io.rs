@@ -249,24 +249,29 @@ pub fn write_gauges(g: &Gauges, dir: &Path, dim: usize) -> Result<()> {
         .specs
         .iter()
         .map(|g| {
-            serde_json::json!({
+            let mut entry = serde_json::json!({
                 "name": g.name,
-                "kind": match g.kind { GaugeKind::Point => "point", GaugeKind::Elevation => "elevation" },
+                "kind": match g.kind { GaugeKind::Point => "point", GaugeKind::Elevation => "elevation", GaugeKind::Wall => "wall" },
                 "position": g.position,
                 "columns": crate::gauges::quantities(g.kind, dim).iter().map(|q| format!("{}.{q}", g.name)).collect::<Vec<_>>(),
-                "dry_fraction": (g.kind == GaugeKind::Point).then(|| g.dry_fraction.unwrap_or(crate::gauges::DRY_FRACTION)),
-            })
+            });
+            // Only point gauges have a dry threshold: the resolved value, never null.
+            if g.kind == GaugeKind::Point {
+                entry["dry_fraction"] = g.dry_fraction.unwrap_or(crate::gauges::DRY_FRACTION).into();
+            }
+            entry
         })
         .collect();
     let axis = ["x", "y", "z"][g.up.0];
     let meta = serde_json::json!({
         "interval": g.interval,
+        "every_step": g.every_step(),
         "samples": g.rows.len() / columns.len(),
         "columns": columns,
         "up": format!("{}{axis}", if g.up.1 > 0.0 { "+" } else { "-" }),
         "surface_fraction": crate::gauges::SURFACE_FRACTION,
         "gauges": gauges,
-        "method": "Shepard-normalised kernel average of the fluid particles (pressure by the EOS from each particle's density); samples interpolated linearly in time between the two steps around each sample time",
+        "method": "point: Shepard-normalised kernel average of the fluid particles (pressure by the EOS from each particle's density); wall: the same average of the pressure the wall particles carry (Adami's extrapolation); samples interpolated linearly in time between the two steps around each sample time, or taken at every step's end when interval = 0",
     });
     let text = serde_json::to_string_pretty(&meta).map_err(|e| Error::io("gauges.json", e))?;
     atomic_write(&dir.join("gauges.json"), text.as_bytes())

@@ -173,6 +173,7 @@ impl<const D: usize> Simulation<D> {
         sim.check_finite()?;
         sim.dt = sim.next_dt();
         sim.check_dt()?;
+        sim.check_gauges()?;
         Ok(sim)
     }
 
@@ -313,7 +314,8 @@ impl<const D: usize> Simulation<D> {
         let t_new = self.time + dt;
         // Gauges that fall in this step are interpolated between its two ends.
         let t_old = self.time;
-        let gauges_before = self.gauges.due(t_new).then(|| self.gauge_values());
+        let gauges_due = self.gauges.due(t_new);
+        let gauges_before = (gauges_due && self.gauges.needs_start()).then(|| self.gauge_values());
         let probes = self.sources.has_probes();
         if probes {
             let (src, p) = (&self.sources, &self.particles);
@@ -376,9 +378,9 @@ impl<const D: usize> Simulation<D> {
         self.check_finite()?;
         self.check_domain()?;
         self.check_disorder()?;
-        if let Some(before) = gauges_before {
+        if gauges_due {
             let after = self.gauge_values();
-            self.gauges.record(t_old, &before, self.time, &after);
+            self.gauges.record(t_old, gauges_before.as_deref(), self.time, &after)?;
         }
         self.dt = self.next_dt();
         self.check_dt()
@@ -386,9 +388,18 @@ impl<const D: usize> Simulation<D> {
 
     /// The gauges' values on the current state (see [`Gauges::evaluate`]).
     pub fn gauge_values(&self) -> Vec<f64> {
-        let periodic: [Option<f64>; D] =
-            std::array::from_fn(|a| self.spec.periodic[a].then(|| self.spec.hi[a] - self.spec.lo[a]));
-        self.gauges.evaluate(&self.model, &periodic, &self.planes, &self.particles)
+        self.gauges.evaluate(&self.model, &self.periods(), &self.planes, &self.particles)
+    }
+
+    /// The gauges' checks against the particles and the first Δt (see [`Gauges::check`]).
+    fn check_gauges(&self) -> Result<()> {
+        let (s, p) = (&self.scene, &self.particles);
+        self.gauges.check(&self.model, &self.periods(), &self.planes, p, s.dx, s.time.t_end, self.dt)
+    }
+
+    /// Each axis's period, None where it is not periodic.
+    fn periods(&self) -> [Option<f64>; D] {
+        std::array::from_fn(|a| self.spec.periodic[a].then(|| self.spec.hi[a] - self.spec.lo[a]))
     }
 
     /// guards.min_pair_fraction, when set: the fraction of fluid particles with a close neighbour.

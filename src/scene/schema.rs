@@ -126,7 +126,9 @@ impl SymmetryPlane {
     }
 }
 
-/// The most samples the gauges may take up to time.t_end (their rows are kept in memory).
+/// The most samples the gauges may take (their rows are kept in memory): up to time.t_end on
+/// a clock, and in all for `interval = 0` (every step; estimated as t_end / the first Δt when
+/// the simulation is built, and a run error when a run reaches it).
 pub const MAX_GAUGE_SAMPLES: f64 = 1e6;
 
 /// What a gauge measures.
@@ -138,6 +140,9 @@ pub enum GaugeKind {
     Point,
     /// The free-surface height along the vertical line through `position`.
     Elevation,
+    /// The pressure on a wall face at `position`: a Shepard-normalised kernel average of the
+    /// pressure the wall particles carry (Adami's extrapolation from the fluid).
+    Wall,
 }
 
 /// A gauge: `[[gauge]]` with `name`, `kind`, `position`, sampled every `interval` seconds.
@@ -148,10 +153,11 @@ pub struct GaugeSpec {
     pub name: String,
     /// What the gauge measures.
     pub kind: GaugeKind,
-    /// The point (kind = "point") or a point of the vertical line (kind = "elevation").
+    /// The point (kind = "point"), a point of the vertical line (kind = "elevation") or a point
+    /// on a wall face (kind = "wall").
     pub position: Vec<f64>,
-    /// Seconds between samples; every gauge of a scene shares one clock. Default: the
-    /// output interval.
+    /// Seconds between samples, or 0 for every step; every gauge of a scene shares one clock.
+    /// Default: the output interval.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interval: Option<f64>,
     /// kind = "point": the point is dry (its values NaN) when the fluid fills less than this

@@ -671,7 +671,12 @@ impl Scene {
                 }
             }
             if let Some(t) = g.interval {
-                positive(&f("interval"), t)?;
+                if !(t == 0.0 || t.is_finite() && t > 0.0) {
+                    return Err(Error::input(
+                        f("interval"),
+                        format!("expected a positive finite number of seconds, or 0 for every step, got {t}"),
+                    ));
+                }
 
                 let first = self.gauge_interval();
                 if t != first {
@@ -691,6 +696,12 @@ impl Scene {
                         "only for kind = \"point\"; an elevation gauge finds the surface where the fluid fills half the kernel support",
                     ));
                 }
+                (GaugeKind::Wall, Some(_)) => {
+                    return Err(Error::input(
+                        f("dry_fraction"),
+                        "only for kind = \"point\"; a wall gauge reads the wall particles, which always carry a pressure",
+                    ));
+                }
                 _ => {}
             }
             if g.kind == GaugeKind::Elevation && self.up_axis().is_none() {
@@ -702,7 +713,9 @@ impl Scene {
         }
         if let Some(first) = self.gauges.first() {
             let t = self.gauge_interval();
-            if self.time.t_end / t > MAX_GAUGE_SAMPLES {
+            // Every-step gauges (t = 0) are bounded by their steps when the simulation is built
+            // (`Gauges::check`).
+            if t > 0.0 && self.time.t_end / t > MAX_GAUGE_SAMPLES {
                 let field = match self.gauges.iter().position(|g| g.interval.is_some()) {
                     Some(i) => format!("gauge.{i}.interval"),
                     None => "time.output_interval".to_string(),

@@ -313,11 +313,11 @@ fn the_3d_dam_break_matches_its_half_across_the_width() {
     assert!(worst < 1e-9, "half and full runs differ by {worst:e} dx");
 }
 
-/// Gauges count the mirror images: a point gauge and an elevation gauge on the plane read in
-/// the half what they read in the full run.
+/// Gauges count the mirror images: a point gauge, an elevation gauge and a wall gauge (on the
+/// floor) on the plane read in the half what they read in the full run.
 #[test]
 fn gauges_on_the_plane_read_as_in_the_full_run() {
-    let gauges = "[[gauge]]\nname = \"p\"\nkind = \"point\"\nposition = [0.0, 0.05]\n[[gauge]]\nname = \"h\"\nkind = \"elevation\"\nposition = [0.0, 0.1]\n[[gauge]]\nname = \"side\"\nkind = \"point\"\nposition = [0.08, 0.02]\n";
+    let gauges = "[[gauge]]\nname = \"p\"\nkind = \"point\"\nposition = [0.0, 0.05]\n[[gauge]]\nname = \"h\"\nkind = \"elevation\"\nposition = [0.0, 0.1]\n[[gauge]]\nname = \"side\"\nkind = \"point\"\nposition = [0.08, 0.02]\n[[gauge]]\nname = \"floor\"\nkind = \"wall\"\nposition = [0.0, 0.0]\n";
     let build = |half: bool| {
         let text = format!("{}\n{gauges}", column_2d(half));
         Simulation::<2>::new(Scene::parse("g", &text, &[]).unwrap()).unwrap()
