@@ -425,8 +425,9 @@ fn near_wall<const D: usize>(space: &Space<D>, p: &Particles<D>, at: &Vector<D>,
 /// and images within the support, V_j = m_j/ρ_j, where p̂_j = p_j + ρ_j g·(x_at − x_j) is the
 /// pressure wall particle j carries (Adami's extrapolation from the fluid at the last
 /// evaluation) moved to the point by the body-force term of that extrapolation, so that the
-/// wall's deeper layers do not read the hydrostatic pressure below the face. NaN with no wall
-/// particle in the support.
+/// wall's deeper layers do not read the hydrostatic pressure below the face; a particle that
+/// carries 0 (no fluid near it, or clamped) counts as 0. NaN with no wall particle in the
+/// support.
 fn wall<K: Kernel, const D: usize>(
     kernel: K,
     model: &Model,
@@ -445,7 +446,8 @@ fn wall<K: Kernel, const D: usize>(
                 }
                 let d = separation(at, &space.planes.mirror_point(m, &p.x[j]), space);
                 let r2 = d.norm_squared();
-                let moved = p.p[j] + p.rho[j] * g.dot(&d);
+                // A wall particle without fluid in its support carries 0 (also where clamped).
+                let moved = if p.p[j] == 0.0 { 0.0 } else { p.p[j] + p.rho[j] * g.dot(&d) };
                 (r2 < support2).then(|| (p.id[j], m, p.m[j] / p.rho[j] * kernel.w(r2.sqrt()), moved))
             })
         })

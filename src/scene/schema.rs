@@ -141,7 +141,8 @@ pub enum GaugeKind {
     /// The free-surface height along the vertical line through `position`.
     Elevation,
     /// The pressure on a wall face at `position`: a Shepard-normalised kernel average of the
-    /// pressure the wall particles carry (Adami's extrapolation from the fluid).
+    /// pressure the wall particles within 2h carry (Adami's extrapolation from the fluid), each
+    /// moved to the point by that extrapolation's body-force term.
     Wall,
 }
 

@@ -76,6 +76,14 @@ fn dam_break_2d_restart_is_bit_identical() {
 }
 
 #[test]
+fn every_step_wall_gauges_restart_is_bit_identical() {
+    let gauges = r#"[{name = "floor", kind = "wall", position = [0.1, 0.0], interval = 0},
+                     {name = "mid", kind = "point", position = [0.1, 0.1]}]"#;
+    let s = scene("hydrostatic-2d", &[("dx", "0.01"), ("gauge", gauges)]);
+    restart_is_bit_identical::<2>(s, 20, 20, "every-step");
+}
+
+#[test]
 fn power_law_couette_restart_is_bit_identical() {
     let s = scene(
         "couette-2d",

@@ -167,7 +167,8 @@ const WALL_GAUGES: &str = r#"[
   {name = "w10", kind = "wall", position = [0.0, 0.10]},
   {name = "w15", kind = "wall", position = [0.0, 0.15]},
   {name = "floor", kind = "wall", position = [0.1, 0.0]},
-  {name = "fluid10", kind = "point", position = [0.01, 0.10]}
+  {name = "fluid10", kind = "point", position = [0.01, 0.10]},
+  {name = "dry", kind = "wall", position = [0.2, 0.24]}
 ]"#;
 
 /// Wall gauges on the tank's left wall at three heights and on its floor read ρ0 g (H − y):
@@ -175,6 +176,7 @@ const WALL_GAUGES: &str = r#"[
 /// of the column's acoustic mode (4H/c0 = 0.04 s) after the start's transient. They follow the
 /// fluid beside them: the settled column itself reads 0.6-0.9 % low (a point gauge in the fluid
 /// 10 mm from the wall at y = 0.1 reads, on average, what the wall gauge there reads, to 0.15 %).
+/// A wall gauge above the water reads 0.
 #[test]
 fn wall_gauges_read_the_hydrostatic_pressure() {
     let mut sim = Simulation::<2>::new(scene("hydrostatic-2d", &[("gauge", WALL_GAUGES), ("t_end", "0.3")])).unwrap();
@@ -195,6 +197,8 @@ fn wall_gauges_read_the_hydrostatic_pressure() {
         assert!((p[0] - expect).abs() < 0.003 * expect, "{name} reads {} Pa at t = 0, expected {expect}", p[0]);
         assert!((mean - expect).abs() < 0.01 * expect, "{name} reads {mean} Pa over 0.1-0.3 s, expected {expect}");
     }
+    // 40 mm above the water no wall particle has fluid near it: each carries 0, and so does the face.
+    assert!(column(&sim, "dry.pressure").iter().all(|&p| p == 0.0), "{:?}", column(&sim, "dry.pressure"));
     let mean = |name: &str| settled.iter().map(|&k| column(&sim, name)[k]).sum::<f64>() / settled.len() as f64;
     let (wall, fluid) = (mean("w10.pressure"), mean("fluid10.pressure"));
     assert!((wall - fluid).abs() < 0.0015 * fluid, "over 0.1-0.3 s: wall {wall} Pa, fluid beside it {fluid} Pa");
