@@ -446,9 +446,11 @@ fn wall<K: Kernel, const D: usize>(
                 }
                 let d = separation(at, &space.planes.mirror_point(m, &p.x[j]), space);
                 let r2 = d.norm_squared();
-                // A wall particle without fluid in its support carries 0 (also where clamped).
-                let moved = if p.p[j] == 0.0 { 0.0 } else { p.p[j] + p.rho[j] * g.dot(&d) };
-                (r2 < support2).then(|| (p.id[j], m, p.m[j] / p.rho[j] * kernel.w(r2.sqrt()), moved))
+                (r2 < support2).then(|| {
+                    // A wall particle without fluid in its support carries 0 (also where clamped).
+                    let moved = if p.p[j] == 0.0 { 0.0 } else { p.p[j] + p.rho[j] * g.dot(&d) };
+                    (p.id[j], m, p.m[j] / p.rho[j] * kernel.w(r2.sqrt()), moved)
+                })
             })
         })
         .collect();
