@@ -180,3 +180,21 @@ def test_a_progress_callable_reads_the_simulation_during_the_run():
     assert len(seen) >= 2, "the run was too short to report during it"
     assert all(t == time == d for t, time, d in seen)
     assert seen[0][0] < seen[-1][0] == sim.time
+
+
+def test_every_step_gauges_and_a_wall_gauge_watched_from_a_callback():
+    gauges = [
+        {"name": "side", "kind": "wall", "position": [0.0, 0.05], "interval": 0.0},
+        {"name": "mid", "kind": "point", "position": [0.1, 0.05]},
+    ]
+    sim = sphjet.Simulation.from_scene("hydrostatic-2d", {"dx": 0.01, "gauge": gauges})
+    counts = []
+    sim.run(max_steps=12, callback=lambda st: counts.append((st.n_steps, len(sim.gauges()["time"]))))
+    # One sample per step, after the one at t = 0.
+    assert counts == [(n, n + 1) for n in range(1, 13)]
+    g = sim.gauges()
+    rho0, gy = 1000.0, 9.81
+    np.testing.assert_allclose(g["side.pressure"][0], rho0 * gy * (0.2 - 0.05), rtol=0.005)
+    assert np.isfinite(g["side.pressure"]).all() and np.isfinite(g["mid.pressure"]).all()
+    with pytest.raises(ValueError, match=r"^gauge\.0\.position: "):
+        sphjet.Simulation.from_scene("hydrostatic-2d", {"dx": 0.01, "gauge": [{"name": "in", "kind": "point", "position": [0.1, -0.02]}]})
