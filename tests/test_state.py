@@ -81,24 +81,28 @@ def test_the_step_state_carries_gauges_and_diagnostics():
     assert set(got[-1].gauges) == set(sim.gauges()) and "wall_20mm.pressure" in got[-1].gauges
 
 
-@pytest.mark.parametrize("name", sorted(COARSE))
+# Every built-in scene: COARSE's after 5 steps; the jet scenes after 60, once their nozzles
+# have released fluid.
+JETS = {"impinging-jets": {"dx": 4e-4}, "closed-rim-jets": COARSE["closed-rim-jets"], "fluid-chain": COARSE["fluid-chain"]}
+EVERY_SCENE = {**{n: (ov, 5) for n, ov in COARSE.items()}, **{n: (ov, 60) for n, ov in JETS.items()}}
+
+
+def test_every_builtin_scene_is_checked_for_its_pressure():
+    assert set(EVERY_SCENE) == set(sphjet.scenes())
+
+
+@pytest.mark.parametrize("name", sorted(EVERY_SCENE))
 def test_pressure_is_the_equation_of_state_of_density_after_steps(name):
-    sim = sphjet.Simulation.from_scene(name, COARSE[name])
-    sim.step(5)
+    overrides, steps = EVERY_SCENE[name]
+    sim = sphjet.Simulation.from_scene(name, overrides)
+    sim.step(steps)
     fluid = sim.kind == sphjet.Kind.FLUID
+    assert fluid.any()
     p, rho = sim.pressure[fluid], sim.density[fluid]
     np.testing.assert_allclose(p, eos(sim, rho), rtol=0, atol=1e-12 * sim.parameters["p0"])
     # Walls carry a pressure of their own density too (Adami's, inverted through the EOS).
     wall = sim.kind == sphjet.Kind.WALL
     np.testing.assert_allclose(sim.pressure[wall], eos(sim, sim.density[wall]), rtol=0, atol=1e-9 * sim.parameters["p0"])
-
-
-def test_a_gauge_agrees_with_the_pressure_array():
-    # A gauge reads EOS(ρ) Shepard-averaged; the same average of `pressure` gives the same value.
-    sim = sphjet.Simulation.from_scene(*DAM)
-    sim.step(10)
-    fluid = sim.kind == sphjet.Kind.FLUID
-    assert np.allclose(sim.pressure[fluid], eos(sim, sim.density[fluid]), rtol=0, atol=1e-12 * sim.parameters["p0"])
 
 
 def drop_2d(dx=0.005, radius=0.05, centre=(0.3, 0.5)):
