@@ -33,7 +33,7 @@ use std::path::Path;
 
 pub const MAGIC: &[u8; 8] = b"SPHJETCK";
 /// Bump whenever the layout or the meaning of a section changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The checkpoint's file name inside a run's output folder.
 pub const FILE_NAME: &str = "checkpoint.sphjet";
 
@@ -71,51 +71,23 @@ impl<const D: usize> Pod for Vector<D> {
     }
 }
 
-/// 64-bit FNV-1a over the stream's 8-byte words: cheap, independent of how the stream is
-/// split into writes and reads, and changed by any truncation, flipped bit or swapped section.
-#[derive(Clone, Copy)]
-struct Checksum {
-    hash: u64,
-    /// Bytes of an unfinished word and how many there are.
-    carry: [u8; 8],
-    n: usize,
-}
+/// XXH3-64 of the stream: independent of how the stream is split into writes and reads, and
+/// changed by any truncation, flipped bits or swapped section. (Format 2 hashed 8-byte words
+/// with FNV-1a, whose multiply never carries a word's high bits down: two flips of the same
+/// high bit in two words cancelled, and a mutated file loaded.)
+#[derive(Clone)]
+struct Checksum(Box<xxhash_rust::xxh3::Xxh3>);
 
 impl Checksum {
-    const PRIME: u64 = 0x0000_0100_0000_01b3;
     fn new() -> Self {
-        Checksum { hash: 0xcbf2_9ce4_8422_2325, carry: [0; 8], n: 0 }
+        Checksum(Box::default())
     }
-    fn word(&mut self, w: [u8; 8]) {
-        self.hash = (self.hash ^ u64::from_le_bytes(w)).wrapping_mul(Self::PRIME);
+    fn add(&mut self, bytes: &[u8]) {
+        self.0.update(bytes);
     }
-    fn add(&mut self, mut bytes: &[u8]) {
-        while self.n > 0 && !bytes.is_empty() {
-            self.carry[self.n] = bytes[0];
-            self.n = (self.n + 1) % 8;
-            bytes = &bytes[1..];
-            if self.n == 0 {
-                self.word(self.carry);
-            }
-        }
-        let mut words = bytes.chunks_exact(8);
-        for w in &mut words {
-            self.word(w.try_into().unwrap_or_default());
-        }
-        for &b in words.remainder() {
-            self.carry[self.n] = b;
-            self.n += 1;
-        }
-    }
-    /// The hash of everything added, the unfinished word zero-padded and the length folded in.
+    /// The hash of everything added.
     fn value(&self) -> u64 {
-        let mut c = *self;
-        if c.n > 0 {
-            let mut w = [0u8; 8];
-            w[..c.n].copy_from_slice(&c.carry[..c.n]);
-            c.word(w);
-        }
-        (c.hash ^ c.n as u64).wrapping_mul(Self::PRIME)
+        self.0.digest()
     }
 }
 

@@ -275,20 +275,21 @@ fn separation<const D: usize>(x: &Vector<D>, y: &Vector<D>, space: &Space<D>) ->
     d
 }
 
-/// The fluid particles and their mirror images within the support of `at`, as (id, image mask,
-/// index, V_j W_j), in (id, mask) order.
+/// The particles of `kind` and their mirror images within the support of `at`, as (id, image
+/// mask, index, V_j W_j), in (id, mask) order.
 fn weights<K: Kernel, const D: usize>(
     kernel: K,
     space: &Space<D>,
     p: &Particles<D>,
     at: &Vector<D>,
+    kind: Kind,
 ) -> Vec<(u64, u8, usize, f64)> {
     let support2 = kernel.support() * kernel.support();
     let mut w: Vec<(u64, u8, usize, f64)> = (0..p.len())
         .into_par_iter()
         .flat_map_iter(|j| {
             space.images().filter_map(move |m| {
-                if p.kind[j] != Kind::Fluid {
+                if p.kind[j] != kind {
                     return None;
                 }
                 let r2 = separation(at, &space.planes.mirror_point(m, &p.x[j]), space).norm_squared();
@@ -311,7 +312,7 @@ fn point<K: Kernel, const D: usize>(
     dry: f64,
     out: &mut Vec<f64>,
 ) {
-    let w = weights(kernel, space, p, at);
+    let w = weights(kernel, space, p, at, Kind::Fluid);
     let sum: f64 = w.iter().map(|c| c.3).sum();
     if sum < dry {
         out.extend(std::iter::repeat_n(f64::NAN, 2 + D));
@@ -436,28 +437,18 @@ fn wall<K: Kernel, const D: usize>(
     at: &Vector<D>,
 ) -> f64 {
     let g = Vector::<D>::from_iterator(model.gravity.iter().copied());
-    let support2 = kernel.support() * kernel.support();
-    let mut w: Vec<(u64, u8, f64, f64)> = (0..p.len())
-        .into_par_iter()
-        .flat_map_iter(|j| {
-            space.images().filter_map(move |m| {
-                if p.kind[j] != Kind::Wall {
-                    return None;
-                }
-                let d = separation(at, &space.planes.mirror_point(m, &p.x[j]), space);
-                let r2 = d.norm_squared();
-                (r2 < support2).then(|| {
-                    // A wall particle without fluid in its support carries 0 (also where clamped).
-                    let moved = if p.p[j] == 0.0 { 0.0 } else { p.p[j] + p.rho[j] * g.dot(&d) };
-                    (p.id[j], m, p.m[j] / p.rho[j] * kernel.w(r2.sqrt()), moved)
-                })
-            })
-        })
-        .collect();
-    w.sort_unstable_by_key(|c| (c.0, c.1));
-    let sum: f64 = w.iter().map(|c| c.2).sum();
+    let w = weights(kernel, space, p, at, Kind::Wall);
+    let sum: f64 = w.iter().map(|c| c.3).sum();
     if sum == 0.0 {
         return f64::NAN;
     }
-    w.iter().map(|c| c.2 * c.3).sum::<f64>() / sum
+    let moved = |m: u8, j: usize| {
+        // A wall particle without fluid in its support carries 0 (also where clamped).
+        if p.p[j] == 0.0 {
+            0.0
+        } else {
+            p.p[j] + p.rho[j] * g.dot(&separation(at, &space.planes.mirror_point(m, &p.x[j]), space))
+        }
+    };
+    w.iter().map(|&(_, m, j, wj)| wj * moved(m, j)).sum::<f64>() / sum
 }

@@ -198,6 +198,23 @@ impl Rng {
     }
 }
 
+/// The same high bit flipped in two 8-byte words of the particle data: the word-wise FNV-1a
+/// of format 2 never carried a word's top bit down, so such a pair left its hash unchanged.
+#[test]
+fn two_flips_of_one_high_bit_are_refused() {
+    let (path, bytes) = saved_file("highbits");
+    let n = bytes.len();
+    for (a, b) in [(n / 3 & !7, n / 2 & !7), (n / 4 & !7, n / 4 + 8 & !7)] {
+        let mut m = bytes.clone();
+        m[a + 7] ^= 0x80;
+        m[b + 7] ^= 0x80;
+        std::fs::write(&path, &m).unwrap();
+        let e = load_error(&path);
+        assert!(e.contains("checksum mismatch") || e.contains("corrupt"), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+}
+
 #[test]
 #[ignore = "slow tier (9 s on 2 cores): cargo test -- --ignored"]
 fn mutated_checkpoints_are_refused_without_panics() {
