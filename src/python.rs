@@ -154,7 +154,11 @@ pub struct StepState {
 }
 
 impl StepState {
-    fn of<const D: usize>(py: Python<'_>, s: &crate::Simulation<D>, pool: Option<&rayon::ThreadPool>) -> PyResult<Self> {
+    fn of<const D: usize>(
+        py: Python<'_>,
+        s: &crate::Simulation<D>,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> PyResult<Self> {
         let p = &s.particles;
         let dg = py.detach(|| in_pool(pool, || s.diagnostics()));
         Ok(Self {
@@ -499,9 +503,10 @@ impl PySimulation {
     fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
         let (inner, pool) = (&self.inner, self.pool()?);
         py.detach(|| {
-            in_pool(pool.as_deref(), || {
-                with_sim!(inner, s => crate::checkpoint::save(s, &path, &serde_json::json!({})))
-            })
+            in_pool(
+                pool.as_deref(),
+                || with_sim!(inner, s => crate::checkpoint::save(s, &path, &serde_json::json!({}))),
+            )
         })
         .map_err(to_py)
     }
@@ -677,7 +682,8 @@ impl PySimulation {
         let rows = self.real_array(py, "velocities", v, true)?;
         let pool = self.pool()?;
         let inner = &mut self.inner;
-        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_velocities(&to_vectors(&rows))))).map_err(to_py)
+        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_velocities(&to_vectors(&rows)))))
+            .map_err(to_py)
     }
     /// Replace the fluid positions (N × dim, in the current row order; wall and nozzle rows
     /// must be unchanged) and re-evaluate the rates. The particles are then re-sorted into
@@ -688,7 +694,8 @@ impl PySimulation {
         let rows = self.real_array(py, "positions", x, true)?;
         let pool = self.pool()?;
         let inner = &mut self.inner;
-        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_positions(&to_vectors(&rows))))).map_err(to_py)
+        py.detach(|| in_pool(pool.as_deref(), || with_sim!(inner, s => s.set_fluid_positions(&to_vectors(&rows)))))
+            .map_err(to_py)
     }
     /// Replace the fluid densities (N values; wall and nozzle rows are ignored): the pressure
     /// follows from the equation of state. Rates are re-evaluated.

@@ -160,7 +160,13 @@ impl<const D: usize> Simulation<D> {
         let sources = Sources::build(&scene, &mut particles)?;
         let mut sim = Self::assemble(scene, model, particles, sources);
         if !added.is_empty() {
-            let d = disorder::measure_unsorted(&sim.spec, &sim.particles.x, &sim.particles.kind, &sim.particles.volumes(), sim.scene.dx)?;
+            let d = disorder::measure_unsorted(
+                &sim.spec,
+                &sim.particles.x,
+                &sim.particles.kind,
+                &sim.particles.volumes(),
+                sim.scene.dx,
+            )?;
             if d.min_pair_distance_over_dx == 0.0 {
                 return Err(Error::input(
                     if added.fluid_positions.is_empty() { "walls.positions" } else { "fluid.positions" },
@@ -416,7 +422,13 @@ impl<const D: usize> Simulation<D> {
         // Right after a step the simulation's grid is that of the current positions, unless
         // mirror images were in it.
         let d = if self.grid_is_current() {
-            disorder::measure(&self.particles.x, &self.particles.kind, &self.particles.volumes(), &self.grid, self.scene.dx)
+            disorder::measure(
+                &self.particles.x,
+                &self.particles.kind,
+                &self.particles.volumes(),
+                &self.grid,
+                self.scene.dx,
+            )
         } else {
             self.disorder()
         };
@@ -611,7 +623,13 @@ impl<const D: usize> Simulation<D> {
         for xi in &mut wrapped {
             Grid::wrap(&self.spec, xi);
         }
-        let d = disorder::measure_unsorted(&self.spec, &wrapped, &self.particles.kind, &self.particles.volumes(), self.scene.dx)?;
+        let d = disorder::measure_unsorted(
+            &self.spec,
+            &wrapped,
+            &self.particles.kind,
+            &self.particles.volumes(),
+            self.scene.dx,
+        )?;
         if d.min_pair_distance_over_dx == 0.0 {
             return Err(Error::input("positions", "expected distinct positions; two fluid particles, or a fluid and a wall particle, are at the same position"));
         }

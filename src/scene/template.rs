@@ -58,12 +58,17 @@ impl Writer<'_> {
                 continue;
             }
             let doc = meaning(doc);
-            let value = here.and_then(|t| t.get(key)).map(Value::to_string).or(skipped_value(attrs).map(str::to_string));
+            let value =
+                here.and_then(|t| t.get(key)).map(Value::to_string).or(skipped_value(attrs).map(str::to_string));
             out.push(match (here, value) {
                 (Some(_), Some(v)) => format!("{key} = {v}"),
                 (Some(_), None) => format!("# {key} = ...  # unset: {doc}"),
                 (None, _) if !optional && !attrs.contains("default") => format!("# {key} = ...  # required: {doc}"),
-                (None, _) => match defaults.and_then(|t| t.get(key)).map(Value::to_string).or(skipped_value(attrs).map(str::to_string)) {
+                (None, _) => match defaults
+                    .and_then(|t| t.get(key))
+                    .map(Value::to_string)
+                    .or(skipped_value(attrs).map(str::to_string))
+                {
                     Some(v) => format!("# {key} = {v}  # {doc}"),
                     None => format!("# {key} = ...  # unset: {doc}"),
                 },
