@@ -3,7 +3,8 @@
 //!
 //! Between steps the state is the scene, the clock (t, Δt, step count), every particle array
 //! in its current (cell-sorted) order including the rates of the last evaluation, and the
-//! sources' counters (released particles, mass balance, probe crossings) and the gauges' samples. The neighbour grid
+//! sources' counters (released particles, mass balance, probe crossings), the gauges' samples and
+//! the ejection record (largest speed, ejected ids). The neighbour grid
 //! is not saved: every step rebuilds it from the positions with a stable sort, so the order
 //! the file restores is all it needs.
 //!
@@ -33,7 +34,7 @@ use std::path::Path;
 
 pub const MAGIC: &[u8; 8] = b"SPHJETCK";
 /// Bump whenever the layout or the meaning of a section changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// The checkpoint's file name inside a run's output folder.
 pub const FILE_NAME: &str = "checkpoint.sphjet";
 
@@ -235,6 +236,10 @@ pub fn write_to<const D: usize>(
     out.section("crossings.origin", &src.crossings.iter().map(|c| c.origin).collect::<Vec<u16>>())?;
     out.section("gauges.next", &[sim.gauges.next])?;
     out.section("gauges.rows", &sim.gauges.rows)?;
+    let e = &sim.ejection;
+    out.section("ejection.max", &[e.max_speed, e.max_speed_time, e.first_time])?;
+    out.section("ejection.max_id", &[e.max_speed_id])?;
+    out.section("ejection.ids", &e.ejected.iter().copied().collect::<Vec<u64>>())?;
     let sum = out.sum.value();
     out.w.write_all(&sum.to_le_bytes())?;
     out.w.flush()
@@ -354,6 +359,9 @@ fn restore<const D: usize>(header: &serde_json::Value, rd: &mut Reader<'_>) -> R
         .collect();
     let next = rd.section::<u64>("gauges.next", Some(1))?[0];
     let gauge_rows = rd.section::<f64>("gauges.rows", None)?;
+    let ejection_max = rd.section::<f64>("ejection.max", Some(3))?;
+    let ejection_max_id = rd.section::<u64>("ejection.max_id", Some(1))?[0];
+    let ejected = rd.section::<u64>("ejection.ids", None)?;
     let computed = rd.sum.value();
     let mut tail = [0u8; 8];
     rd.r.read_exact(&mut tail).map_err(|_| rd.corrupt("truncated (no checksum); the file is incomplete"))?;
@@ -369,6 +377,10 @@ fn restore<const D: usize>(header: &serde_json::Value, rd: &mut Reader<'_>) -> R
         return Err(rd.corrupt("section `gauges.rows`: not one row of the scene's gauges per sample taken"));
     }
     (sim.gauges.next, sim.gauges.rows) = (next, gauge_rows);
+    let e = &mut sim.ejection;
+    (e.max_speed, e.max_speed_time, e.first_time) = (ejection_max[0], ejection_max[1], ejection_max[2]);
+    e.max_speed_id = ejection_max_id;
+    e.ejected = ejected.into_iter().collect();
     sim.time = clock[0];
     sim.dt = clock[1];
     sim.n_steps = counters[0];

@@ -10,6 +10,7 @@ pub mod builder;
 pub mod checkpoint;
 pub mod cli;
 pub mod disorder;
+pub mod ejection;
 pub mod eos;
 pub mod error;
 pub mod gauges;

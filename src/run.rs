@@ -445,6 +445,17 @@ impl<'f> Driver<'f> {
             f.output.n_frames(),
             f.dir().display()
         ));
+        let e = sim.ejection.report();
+        report(format_args!(
+            "sphjet: largest speed {:.3} m/s = {:.2} v_ref (v_ref = {:.3} m/s) at t = {:.4e} s; {} particles ejected faster than {:.3} m/s{}",
+            e.max_speed_over_run,
+            e.max_speed_over_run_ratio,
+            e.reference_speed,
+            e.max_speed_over_run_time,
+            e.ejected_particles,
+            e.ejection_threshold,
+            e.first_ejection_time.map(|t| format!(", the first at t = {t:.4e} s")).unwrap_or_default()
+        ));
         if stopped {
             report(format_args!("sphjet: resume with: sphjet run --resume {}", f.dir().display()));
             return Ok(Outcome::Stopped);

@@ -19,6 +19,7 @@
 
 use crate::builder;
 use crate::disorder::{self, Disorder};
+use crate::ejection::{Ejection, EjectionReport};
 use crate::error::{Error, Result};
 use crate::gauges::Gauges;
 use crate::grid::{Grid, GridSpec};
@@ -64,6 +65,9 @@ pub struct Diagnostics {
     /// How close fluid particles have come to each other (`disorder.rs`).
     #[serde(flatten)]
     pub disorder: Disorder,
+    /// The largest speed over the run and the particles ejected (`ejection.rs`).
+    #[serde(flatten)]
+    pub ejection: EjectionReport,
     /// Copies of the simulated part that make the full flow (2^planes with symmetry planes,
     /// else 1). The sums above (energy, momentum, masses and their particle counts) are the full
     /// flow's; the particle counts n_fluid, n_wall, n_inlet are those simulated.
@@ -84,6 +88,8 @@ pub struct Simulation<const D: usize> {
     pub gauges: Gauges,
     /// Symmetry planes, and the mirror images of the evaluation in progress.
     pub planes: Planes<D>,
+    /// The largest fluid speed over the run and the particles thrown faster than the flow.
+    pub ejection: Ejection,
     ghosts: Ghosts<D>,
     /// Probe radius of each particle before the drift (probe scenes only).
     r0: Vec<f64>,
@@ -180,6 +186,7 @@ impl<const D: usize> Simulation<D> {
         sim.dt = sim.next_dt();
         sim.check_dt()?;
         sim.check_gauges()?;
+        sim.ejection.record(&sim.particles, sim.time);
         Ok(sim)
     }
 
@@ -197,6 +204,7 @@ impl<const D: usize> Simulation<D> {
         let spec = GridSpec { support: 2.0 * model.h, periodic, lo, hi };
         let gauges = Gauges::new(&scene);
         let planes = Planes::from_scene(&scene);
+        let ejection = Ejection::new(model.eos.c0 / scene.eos.p0_factor.sqrt());
         Simulation {
             scene,
             model,
@@ -208,6 +216,7 @@ impl<const D: usize> Simulation<D> {
             n_steps: 0,
             sources,
             gauges,
+            ejection,
             ghosts: Ghosts::new(planes.clone()),
             planes,
             r0: Vec::new(),
@@ -389,6 +398,7 @@ impl<const D: usize> Simulation<D> {
         self.time += dt;
         self.n_steps += 1;
         self.check_finite()?;
+        self.ejection.record(&self.particles, self.time);
         self.check_domain()?;
         self.check_disorder()?;
         if gauges_due {
@@ -766,6 +776,7 @@ impl<const D: usize> Simulation<D> {
             mass_held: held * copies,
             mass_balance: balance,
             disorder: self.disorder(),
+            ejection: self.ejection.report(),
             symmetry_copies: copies,
         }
     }

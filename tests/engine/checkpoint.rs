@@ -42,6 +42,8 @@ fn assert_identical<const D: usize>(a: &Simulation<D>, b: &Simulation<D>) {
         "gauge samples"
     );
     assert_eq!(a.sources.balance, b.sources.balance);
+    assert_eq!(a.ejection.report(), b.ejection.report(), "ejection record");
+    assert_eq!(a.ejection.ejected, b.ejection.ejected, "ejected ids");
     assert_eq!(
         a.sources.nozzles.iter().map(|n| n.released).collect::<Vec<_>>(),
         b.sources.nozzles.iter().map(|n| n.released).collect::<Vec<_>>()

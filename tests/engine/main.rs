@@ -6,6 +6,7 @@ mod conservation;
 mod determinism;
 mod diffusion;
 mod disorder;
+mod ejection;
 mod eos;
 mod fuzz_scenes;
 mod gauges;
