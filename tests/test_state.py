@@ -1,6 +1,8 @@
 """The state a user reads: from inside a run's callback, consistent with itself (p = EOS(ρ)),
 with one mass rule for a given density or pressure, and the same on any thread count."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -202,3 +204,51 @@ def test_every_step_gauges_and_a_wall_gauge_watched_from_a_callback():
     assert np.isfinite(g["side.pressure"]).all() and np.isfinite(g["mid.pressure"]).all()
     with pytest.raises(ValueError, match=r"^gauge\.0\.position: "):
         sphjet.Simulation.from_scene("hydrostatic-2d", {"dx": 0.01, "gauge": [{"name": "in", "kind": "point", "position": [0.1, -0.02]}]})
+
+
+def test_the_ejection_record_is_the_largest_speed_of_every_step(tmp_path):
+    # A coarse dam break up to its splash on the far wall, watched after every step.
+    sim = sphjet.Simulation.from_scene("dam-break-2d", {"dx": 0.02, "t_end": 0.3})
+    d0 = sim.diagnostics()
+    threshold = d0["ejection_threshold"]
+    speeds, fast, first = [d0["max_speed"]], set(), []
+
+    def watch(st):
+        f = st.kind == 0
+        v = np.linalg.norm(st.velocities[f], axis=1)
+        speeds.append(st.diagnostics["max_speed"])
+        ids = set(st.ids[f][v > threshold].tolist())
+        if ids and not fast:
+            first.append(st.time)
+        fast.update(ids)
+
+    sim.run(out=tmp_path / "run", callback=watch, every=1)
+    d = sim.diagnostics()
+    # The scene's eos.v_ref = sqrt(2 g H), with p0_factor = 100: c0 = 10 v_ref.
+    assert d["reference_speed"] == pytest.approx(2.394, rel=1e-12)
+    assert sim.parameters["c0"] == pytest.approx(10.0 * 2.394, rel=1e-12)
+    assert threshold == pytest.approx(1.5 * d["reference_speed"], rel=1e-12)
+    assert d["max_speed_over_run"] == max(speeds)
+    assert d["max_speed_over_run_ratio"] == pytest.approx(max(speeds) / d["reference_speed"], rel=1e-12)
+    assert 0.0 < d["max_speed_over_run_time"] <= sim.time
+    # The splash on the far wall throws particles past 1.5 v_ref at this Δx (v_ref is the
+    # scene's sqrt(2 g H); Ritter's front alone runs at 2 sqrt(g H) = 1.41 of it).
+    assert d["ejected_particles"] == len(fast) > 0
+    assert d["first_ejection_time"] == first[0]
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    for key in ("reference_speed", "max_speed_over_run", "ejected_particles", "first_ejection_time"):
+        assert summary["diagnostics"][key] == d[key]
+
+
+def test_a_particle_thrown_faster_than_the_flow_is_counted():
+    sim = sphjet.Simulation.from_scene("hydrostatic-2d", {"dx": 0.01})
+    sim.run(max_steps=3)
+    v = sim.velocities.copy()
+    fluid = np.flatnonzero(sim.kind == 0)
+    v_ref = sim.diagnostics()["reference_speed"]
+    v[fluid[:2], 1] = 2.0 * v_ref
+    sim.velocities = v
+    sim.run(max_steps=2)
+    d = sim.diagnostics()
+    assert d["ejected_particles"] == 2
+    assert d["first_ejection_time"] is not None and d["max_speed_over_run_ratio"] > 1.5

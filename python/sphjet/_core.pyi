@@ -142,7 +142,9 @@ class Simulation:
     def diagnostics(self) -> dict[str, Any]:
         """Kinetic energy, momentum, max |ρ/ρ0 − 1|, particle counts, time, step, Δt and the
         mass balance (``mass_initial``, ``mass_in``, ``mass_out``, ``particles_initial``,
-        ``particles_in``, ``particles_out``); non-finite values as None, as in summary.json."""
+        ``particles_in``, ``particles_out``), the disorder and the ejection record
+        (``max_speed_over_run``, ``reference_speed``, ``ejected_particles``, ...); non-finite
+        values as None, as in summary.json."""
     def crossings(self) -> npt.NDArray[np.float64]:
         """Outward probe crossings so far, one row each, columns ``CROSSING_COLUMNS``."""
     def nozzles(self) -> list[dict[str, Any]]:
