@@ -14,7 +14,9 @@
 //!    ⊗ ∇_i W_ij, T the tangent basis). The correction makes κ exact for a linear normal
 //!    field however truncated the support is, which it always is at a free surface; the
 //!    tangent plane leaves out the normal direction, along which a surface's normals do not
-//!    turn and in which M is nearly singular there. Then a_i += (σ/ρ_i) κ_i n_i / S.
+//!    turn and in which M is nearly singular there. A drop too small to turn its normals
+//!    smoothly takes the curvature of the sphere of its volume instead ([`drop_curvature`]).
+//!    Then a_i += (σ/ρ_i) κ_i n_i / S.
 //!
 //! S is the surface delta's integral: with air particles the colour gradient would integrate
 //! to 1 across the surface, without them it integrates to about ½. [`flat_surface_delta`]
@@ -123,6 +125,7 @@ pub fn surface_tension_pass<K: Kernel, const D: usize>(
             (k == Kind::Fluid && len >= threshold).then(|| -nv / len)
         })
         .collect();
+    let support2 = 4.0 * h * h;
     a.par_iter_mut().enumerate().with_min_len(CHUNK).for_each_init(NeighbourCells::default, |cells, (i, ai)| {
         let Some(out_i) = unit[i] else { return };
         if p.flags[i] & GHOST != 0 {
@@ -131,7 +134,11 @@ pub fn surface_tension_pass<K: Kernel, const D: usize>(
         let ni = normal[i];
         let mut g = nalgebra::SMatrix::<f64, D, D>::zeros();
         let mut m = nalgebra::SMatrix::<f64, D, D>::zeros();
+        let mut liquid = 0.0;
         grid.for_each_neighbor_with(&p.x, i, cells, |j, xij, r2| {
+            if p.kind[j] == Kind::Fluid && r2 < support2 {
+                liquid += p.m[j] / p.rho_eval[j];
+            }
             let Some(out_j) = unit[j] else { return };
             if j == i {
                 return;
@@ -141,9 +148,45 @@ pub fn surface_tension_pass<K: Kernel, const D: usize>(
             g += (out_j - out_i) * gw.transpose();
             m -= xij * gw.transpose();
         });
-        let kappa = tangential_divergence(&out_i, &g, &m);
+        let kappa = drop_curvature::<D>(tangential_divergence(&out_i, &g, &m), liquid, h);
         *ai += ni * (st.sigma * kappa * st.inv_delta / p.rho_eval[i]);
     });
+}
+
+/// Volume of a ball (3-D) or area of a disc (2-D) of radius `r`.
+fn ball<const D: usize>(r: f64) -> f64 {
+    if D == 3 {
+        4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    } else {
+        std::f64::consts::PI * r * r
+    }
+}
+
+/// Radius of the ball (disc) of volume (area) `v`.
+fn ball_radius<const D: usize>(v: f64) -> f64 {
+    if D == 3 {
+        (3.0 * v / (4.0 * std::f64::consts::PI)).cbrt()
+    } else {
+        (v / std::f64::consts::PI).sqrt()
+    }
+}
+
+/// The curvature of particle i, given its estimate `kappa` from the normals and the `liquid`
+/// volume (fluid m/ρ) within its kernel support 2h.
+///
+/// Where the liquid in the support is no more than a ball of radius h, the particle is in a drop
+/// that fits inside the support of every one of its particles (diameter ≤ 2h: about 9 particles
+/// at h = 1.3 Δx, 22 at 1.75 Δx). Its normals cannot turn smoothly over so few particles, and
+/// their divergence is noise (such drops were thrown apart at up to 2.4 m/s from rest). It takes
+/// the curvature of the sphere (disc) of that volume, (D − 1)/R_l, the same for every particle of
+/// the drop, so that the drop's capillary forces cancel (Σ_i V_i n_i = 0 by the kernel gradient's
+/// antisymmetry) and squeeze it evenly. Elsewhere the estimate stands.
+pub fn drop_curvature<const D: usize>(kappa: f64, liquid: f64, h: f64) -> f64 {
+    if liquid <= ball::<D>(h) {
+        (D - 1) as f64 / ball_radius::<D>(liquid)
+    } else {
+        kappa
+    }
 }
 
 /// tr[(Tᵀ G T)(Tᵀ M T)⁻¹] for an orthonormal basis T of the plane normal to `nrm`: the

@@ -1,6 +1,7 @@
 //! The Rust integration tests, one crate (one binary to link instead of one per file).
 
 mod bad_input;
+mod breakup;
 mod checkpoint;
 mod conservation;
 mod determinism;
