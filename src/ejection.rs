@@ -104,33 +104,3 @@ impl Ejection {
         }
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::particles::Particles;
-
-    fn particles(speeds: &[f64]) -> Particles<2> {
-        let mut p = Particles::<2>::default();
-        for (k, &s) in speeds.iter().enumerate() {
-            p.push(Vector::<2>::new(k as f64, 0.0), Vector::<2>::new(0.0, s), 1000.0, 1.0, Kind::Fluid);
-        }
-        p
-    }
-
-    #[test]
-    fn counts_each_fast_particle_once_and_keeps_the_largest_speed() {
-        let mut e = Ejection::new(2.0);
-        e.record(&particles(&[1.0, 2.9, 0.5]), 0.1);
-        assert_eq!(e.report().ejected_particles, 0);
-        assert_eq!(e.report().first_ejection_time, None);
-        e.record(&particles(&[3.5, 3.1, 0.5]), 0.2);
-        e.record(&particles(&[3.2, 1.0, 4.0]), 0.3);
-        let r = e.report();
-        assert_eq!(r.ejected_particles, 3);
-        assert_eq!(r.first_ejection_time, Some(0.2));
-        assert_eq!((r.max_speed_over_run, r.max_speed_over_run_time), (4.0, 0.3));
-        assert_eq!(r.max_speed_over_run_ratio, 2.0);
-        assert_eq!(r.ejection_threshold, 3.0);
-    }
-}

@@ -435,27 +435,22 @@ impl<'f> Driver<'f> {
             crate::io::write_gauges(&sim.gauges, &f.output.dir, D)?;
         }
         run.and(failure)?;
+        let e = sim.ejection.report();
         report(format_args!(
-            "sphjet: {} {status}: {} particles, {steps} steps to t = {:.4e} s in {wall:.2} s ({:.3e} particle-steps/s, {} threads), {} frames in {}",
+            "sphjet: {} {status}: {} particles, {steps} steps to t = {:.4e} s in {wall:.2} s ({:.3e} particle-steps/s, {} threads), {} frames in {}; largest speed {:.3} m/s = {:.2} v_ref, {} particles ejected (faster than 1.5 v_ref = {:.3} m/s)",
             sim.scene.name,
             sim.n_particles(),
             sim.time,
             sim.n_particles() as f64 * steps as f64 / wall.max(1e-12),
             opts.threads,
             f.output.n_frames(),
-            f.dir().display()
-        ));
-        let e = sim.ejection.report();
-        report(format_args!(
-            "sphjet: largest speed {:.3} m/s = {:.2} v_ref (v_ref = {:.3} m/s) at t = {:.4e} s; {} particles ejected faster than {:.3} m/s{}",
+            f.dir().display(),
             e.max_speed_over_run,
             e.max_speed_over_run_ratio,
-            e.reference_speed,
-            e.max_speed_over_run_time,
             e.ejected_particles,
             e.ejection_threshold,
-            e.first_ejection_time.map(|t| format!(", the first at t = {t:.4e} s")).unwrap_or_default()
         ));
+
         if stopped {
             report(format_args!("sphjet: resume with: sphjet run --resume {}", f.dir().display()));
             return Ok(Outcome::Stopped);
