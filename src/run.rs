@@ -450,7 +450,6 @@ impl<'f> Driver<'f> {
             e.ejected_particles,
             e.ejection_threshold,
         ));
-
         if stopped {
             report(format_args!("sphjet: resume with: sphjet run --resume {}", f.dir().display()));
             return Ok(Outcome::Stopped);
