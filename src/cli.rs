@@ -61,7 +61,7 @@ struct RunArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Replace the run in the output folder: its own files (frames/, run.pvd, summary.json,
-    /// checkpoint.sphjet, crossings.npy, drops.npy, gauges.csv, gauges.json, scene.toml, views.png, views.gif) are removed once
+    /// checkpoint.sphjet, crossings.npy, drops.npy, gauges.csv, gauges.json, scene.toml, views.png, views.gif, surface/, surface.pvd) are removed once
     /// the new scene has been built; other files in the folder are left alone.
     #[arg(long, conflicts_with = "resume")]
     force: bool,
@@ -82,6 +82,10 @@ struct RunArgs {
     /// output frame; 0 for only on interrupts and faults).
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     checkpoint_every: Option<f64>,
+    /// Reconstruct the liquid's surface after the run (sets output.surface = true: 3-D scenes;
+    /// needs the Python extra sphjet[surface]).
+    #[arg(long, conflicts_with = "resume")]
+    surface: bool,
     /// Continue the run whose output folder is DIR from its checkpoint (bit-identically).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "set", "out"])]
     resume: Option<PathBuf>,
@@ -179,7 +183,7 @@ fn execute(cli: Cli, output_dir: &mut Option<PathBuf>) -> Result<()> {
 
 /// `sphjet run`: a new run of a scene into its folder, or `--resume DIR` of an earlier one.
 fn run(args: RunArgs, threads: usize, output_dir: &mut Option<PathBuf>) -> Result<()> {
-    let RunArgs { scene, out, force, t_end, max_steps, set, checkpoint_every, resume, .. } = args;
+    let RunArgs { scene, out, force, t_end, max_steps, set, checkpoint_every, surface, resume, .. } = args;
     if let Some(t) = t_end {
         if !(t.is_finite() && t > 0.0) {
             return Err(Error::input("--t-end", format!("expected a positive time in s, got {t}")));
@@ -222,6 +226,9 @@ fn run(args: RunArgs, threads: usize, output_dir: &mut Option<PathBuf>) -> Resul
             let mut overrides = parse_overrides(&set)?;
             if let Some(t) = t_end {
                 overrides.push(("time.t_end".into(), format!("{t:e}")));
+            }
+            if surface {
+                overrides.push(("output.surface".into(), "true".into()));
             }
             let scene = load_scene(scene.as_deref().unwrap_or(FLAGSHIP_SCENE), &overrides)?;
             let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));

@@ -91,6 +91,7 @@ pub const KEYS: &[(&str, &str, Bound)] = &[
     ("time.force_factor", "", FACTOR),
     ("time.viscous_factor", "", FACTOR),
     ("time.output_interval", "s", POSITIVE),
+    ("output.surface", "", Bound::Rule("false in 2-D (a surface is of a 3-D flow)")),
     ("walls.slip", "", Bound::Values),
     ("walls.layers", "", Bound::Whole { lo: 1, hi: 10 }),
     ("walls.clamp_negative_pressure", "", Bound::Any),

@@ -68,6 +68,8 @@ pub struct Scene {
     pub terms: Terms,
     pub time: TimeSpec,
     #[serde(default)]
+    pub output: OutputSpec,
+    #[serde(default)]
     pub walls: WallSettings,
     /// When a run stops as blown up (checked after every step).
     #[serde(default)]
@@ -572,6 +574,15 @@ pub struct TimeSpec {
     /// Time between output frames (s); t_end / 50 when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub output_interval: Option<f64>,
+}
+
+/// What the post-processing of a run adds to its folder (Python, `sphjet.post.post_process`).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Reconstruct the liquid's surface from the frames after the run: surface/*.vtu and surface.pvd, and the jets' views drawn from it (`sphjet run --surface` sets it; needs the extra `sphjet[surface]`).
+    #[serde(default)]
+    pub surface: bool,
 }
 
 /// Blow-up guards, checked after every step besides non-finite values and fluid leaving the

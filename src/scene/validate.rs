@@ -13,6 +13,7 @@ impl Scene {
         self.validate_eos()?;
         self.validate_terms()?;
         self.validate_time()?;
+        self.validate_output()?;
         self.validate_guards()?;
         self.validate_wall_settings()?;
         self.validate_nozzles()?;
@@ -235,6 +236,17 @@ impl Scene {
         }
         if let Some(o) = self.time.output_interval {
             positive("time.output_interval", o)?;
+        }
+        Ok(())
+    }
+
+    /// `[output]`: the surface reconstruction is of 3-D flows only.
+    fn validate_output(&self) -> Result<()> {
+        if self.output.surface && self.dim != 3 {
+            return Err(Error::input(
+                "output.surface",
+                format!("a surface is reconstructed for 3-D scenes only (dim = 3); this scene has dim = {}", self.dim),
+            ));
         }
         Ok(())
     }
