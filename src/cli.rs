@@ -43,6 +43,14 @@ enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
         args: Vec<String>,
     },
+    /// Reconstruct the liquid's surface of a 3-D run's frames (run by the `sphjet` console
+    /// script of the Python package, with the extra sphjet[surface]; `sphjet surface --help`
+    /// lists its options).
+    #[command(disable_help_flag = true)]
+    Surface {
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "ARGS")]
+        args: Vec<String>,
+    },
     /// Run a sweep file's runs as Dask tasks (run by the `sphjet` console script of the Python
     /// package; `sphjet sweep --help` lists its options).
     #[command(disable_help_flag = true)]
@@ -155,6 +163,10 @@ fn execute(cli: Cli, output_dir: &mut Option<PathBuf>) -> Result<()> {
         Command::Validate { .. } => Err(Error::input(
             "validate",
             "the validation suite is Python: run it with the `sphjet` console script of the Python package (pip install .)",
+        )),
+        Command::Surface { .. } => Err(Error::input(
+            "surface",
+            "the surface reconstruction is Python: run it with the `sphjet` console script of the Python package (pip install '.[surface]')",
         )),
         Command::Sweep { .. } => Err(Error::input(
             "sweep",

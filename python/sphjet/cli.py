@@ -1,8 +1,10 @@
 """The ``sphjet`` console script: the Rust command-line runner (``sphjet._core.cli_main``),
 then, after ``sphjet run``, ``sphjet.post.post_process`` on the run's folder (the jets
-diagnostics for runs with flux probes), as ``Simulation.run(out=...)`` does. ``validate`` and
-``sweep`` (listed in the Rust CLI's help) are Python: they go to ``sphjet.validation`` and
-``sphjet.sweeps``, imported only for them (``sphjet run`` loads neither)."""
+diagnostics for runs with flux probes, the surface when the scene asks for it), as
+``Simulation.run(out=...)`` does. ``validate``, ``sweep`` and ``surface`` (listed in the Rust
+CLI's help) are Python: they go to ``sphjet.validation``, ``sphjet.sweeps`` and
+``sphjet.surface``, imported only for them (``sphjet run`` loads none of them unless asked for
+a surface)."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ import sys
 
 from . import _core
 from .extras import MissingExtra
-from .post import post_process
+from .post import post_process, surface_command
 
 #: The exit status of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT), as the Rust CLI's.
 INTERRUPTED = 130
@@ -26,7 +28,9 @@ def _restore_python_signals() -> None:
 
 
 def _python_command(args: list[str]) -> int | None:
-    """``validate`` and ``sweep`` (and their help); None for a command of the Rust runner."""
+    """``validate``, ``sweep`` and ``surface`` (and their help); None for a command of the Rust
+    runner. ``run --surface`` checks for the surface extra first, so a missing one is said
+    before the run, not after it."""
     if args[:1] == ["validate"] or args[:2] == ["help", "validate"]:
         from .validation import main as validate_main
 
@@ -35,6 +39,12 @@ def _python_command(args: list[str]) -> int | None:
         from .sweeps.cli import main as sweep_main
 
         return sweep_main(args[1:] if args[0] == "sweep" else ["--help"])
+    if args[:1] == ["surface"] or args[:2] == ["help", "surface"]:
+        return surface_command(args[1:] if args[0] == "surface" else ["--help"])
+    if args[:1] == ["run"] and "--surface" in args[1:]:
+        from .surface import require_extra
+
+        require_extra()
     return None
 
 
@@ -58,7 +68,8 @@ def _main(args: list[str]) -> int:
         except KeyboardInterrupt:
             raise
         except Exception as e:  # a diagnostic failure must not hide the run's own status
-            print(f"sphjet: jets diagnostics failed: {type(e).__name__}: {e}", file=sys.stderr)
+            what = "" if isinstance(e, MissingExtra) else f"post-processing failed: {type(e).__name__}: "
+            print(f"sphjet: {what}{e}", file=sys.stderr)
             code = code or 1
     return code
 

@@ -4,7 +4,10 @@ command needs is not installed: one line that names the pip command."""
 from __future__ import annotations
 
 #: What each extra is for, as the error names it.
-EXTRAS = {"sweeps": "sweeps (sphjet sweep, sphjet.sweep, sphjet validate --workers/--scheduler)"}
+EXTRAS = {
+    "sweeps": "sweeps (sphjet sweep, sphjet.sweep, sphjet validate --workers/--scheduler)",
+    "surface": "surface reconstruction (sphjet surface, sphjet run --surface, [output] surface, sphjet.surface)",
+}
 
 
 class MissingExtra(ImportError):

@@ -26,10 +26,98 @@ def _scale_bar(ax, length_mm, label):
     ax.text(bx + 0.5 * length_mm, by + 0.02 * (y1 - y0), label, ha="center", va="bottom", fontsize=9)
 
 
-def jet_views(mesh, path, title="", vmax=None):
+#: The two views: (horizontal axis, vertical axis, title) of the jets' plane seen along z and
+#: of the sheet seen along y.
+VIEWS = [(0, 1, "jets' plane, looking along z"), (0, 2, "sheet, looking along y")]
+_LIQUID = np.array([0.22, 0.47, 0.80])
+
+
+def _surface_image(points, triangles, i, j, lims, shape):
+    """A shaded picture of a triangle mesh seen along the axis out of the (i, j) plane (the
+    viewer on the side of e_i × e_j): an RGBA array of ``shape`` (rows, columns) spanning
+    ``lims`` ((lo, hi) on i and on j), transparent where no triangle is. Each visible triangle
+    (facing the viewer: the mesh is oriented outward) is sampled at points finer than a pixel,
+    and each pixel keeps the sample nearest the viewer (a z-buffer), lit by a diffuse light
+    from the upper left and a specular highlight."""
+    v = np.asarray(points, dtype=float)
+    t = np.asarray(triangles, dtype=np.int64)
+    out = np.cross(np.eye(3)[i], np.eye(3)[j])
+    img = np.zeros((*shape, 4))
+    if len(t) == 0:
+        return img
+    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
+    n = np.cross(b - a, c - a)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    seen = n @ out > 0
+    a, b, c, n = a[seen], b[seen], c[seen], n[seen]
+    (x0, x1), (y0, y1) = lims
+    rows, cols = shape
+    pixel = min((x1 - x0) / cols, (y1 - y0) / rows)
+    # Samples closer than a pixel on (nearly) every triangle: the 99th percentile of an edge's
+    # length sets the subdivision (the longest edge, of a few slivers, doubled the cost).
+    edge = np.percentile(np.linalg.norm(b - a, axis=1), 99) if len(a) else 0.0
+    level = int(min(8, max(1, np.ceil(edge / pixel))))
+    # Barycentric centroids of the level² sub-triangles.
+    bary = [((p + 1 / 3) / level, (q + 1 / 3) / level) for p in range(level) for q in range(level - p)]
+    bary += [((p + 2 / 3) / level, (q + 2 / 3) / level) for p in range(level) for q in range(level - p - 1)]
+    k = 3 - i - j
+    sign = out[k]
+    coords = []
+    for axis in (i, j, k):
+        a_, ab, ac = a[:, axis], b[:, axis] - a[:, axis], c[:, axis] - a[:, axis]
+        coords.append(np.concatenate([a_ + u * ab + w * ac for u, w in bary]))
+    col = np.floor((coords[0] - x0) * (cols / (x1 - x0))).astype(np.int64)
+    row = np.floor((coords[1] - y0) * (rows / (y1 - y0))).astype(np.int64)
+    flat, depth = row * cols + col, sign * coords[2]
+    tri = np.tile(np.arange(len(a)), len(bary))
+    inside = (col >= 0) & (col < cols) & (row >= 0) & (row < rows)
+    if not inside.all():
+        flat, depth, tri = flat[inside], depth[inside], tri[inside]
+    if len(flat) == 0:
+        return img
+    # One sort on pixel + (a fraction that falls with depth): each pixel's first sample is the
+    # one nearest the viewer (one float key sorts faster than np.lexsort's two).
+    near = (depth.max() - depth) / max(float(np.ptp(depth)), 1e-300) * 0.999
+    order = np.argsort(flat + near)
+    sorted_flat = flat[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = sorted_flat[1:] != sorted_flat[:-1]
+    keep = order[first]
+    nn = n[tri[keep]]
+    light = 0.35 * np.eye(3)[j] - 0.35 * np.eye(3)[i] + 0.87 * out
+    light /= np.linalg.norm(light)
+    half = (light + out) / np.linalg.norm(light + out)
+    diffuse = np.clip(nn @ light, 0.0, 1.0)[:, None]
+    specular = np.clip(nn @ half, 0.0, 1.0)[:, None] ** 40
+    rgb = np.clip(_LIQUID * (0.3 + 0.7 * diffuse) + 0.6 * specular, 0.0, 1.0)
+    img.reshape(-1, 4)[flat[keep], :3] = rgb
+    img.reshape(-1, 4)[flat[keep], 3] = 1.0
+    return img
+
+
+def _triangles_of(surface):
+    cells = [np.asarray(c.data) for c in surface.cells if c.type == "triangle"]
+    return np.concatenate(cells) if cells else np.zeros((0, 3), dtype=np.int64)
+
+
+def _limits(points, pad=1.0):
+    """(lo, hi) per axis of points (mm), padded."""
+    x = np.asarray(points)
+    return [(x[:, a].min() - pad, x[:, a].max() + pad) if len(x) else (-1.0, 1.0) for a in range(3)]
+
+
+def _image_shape(lims, i, j, width):
+    (x0, x1), (y0, y1) = lims[i], lims[j]
+    return max(1, round(width * (y1 - y0) / (x1 - x0))), width
+
+
+def jet_views(mesh, path, title="", vmax=None, surface=None):
     """PNG of the paper's two views of a jets frame (a meshio.Mesh): looking along z at the
-    jets' plane (x-y), and looking along y at the sheet (x-z); particles coloured by speed,
-    with a scale bar. Written atomically."""
+    jets' plane (x-y), and looking along y at the sheet (x-z), with a scale bar. With
+    ``surface`` (the frame's liquid surface, a triangle meshio.Mesh: ``sphjet.surface``), the
+    shaded surface; without it, the fluid particles coloured by speed. Written atomically."""
+    if surface is not None:
+        return _surface_views(surface, path, title)
     plt = _pyplot()
     kind = np.asarray(mesh.point_data["kind"]).ravel()
     fluid = kind == Kind.FLUID
@@ -57,11 +145,44 @@ def jet_views(mesh, path, title="", vmax=None):
     plt.close(fig)
 
 
-def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None):
-    """GIF of the two views over a run's frames (at most ``max_frames``, evenly picked), on
-    fixed axes and a fixed speed scale so the sheet's growth reads from frame to frame.
-    ``frames``: the run's (time, mesh) pairs when the caller has read them (default: read
-    from ``out_dir``). Written atomically; returns the number of frames drawn."""
+def _surface_views(surface, path, title, width=560):
+    plt = _pyplot()
+    x = np.asarray(surface.points, dtype=float) * 1e3
+    tri = _triangles_of(surface)
+    lims = _limits(x)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), constrained_layout=True)
+    for ax, (i, j, name) in zip(axes, VIEWS):
+        img = _surface_image(x, tri, i, j, (lims[i], lims[j]), _image_shape(lims, i, j, width))
+        ax.imshow(img, origin="lower", extent=(*lims[i], *lims[j]), interpolation="nearest")
+        ax.set_xlim(*lims[i])
+        ax.set_ylim(*lims[j])
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{'xyz'[i]} (mm)")
+        ax.set_ylabel(f"{'xyz'[j]} (mm)")
+        ax.set_title(f"{name} (surface)")
+        _scale_bar(ax, 5.0, "5 mm")
+    if title:
+        fig.suptitle(title)
+    _save(fig, path)
+    plt.close(fig)
+
+
+def pick_frames(n_frames, max_frames=40):
+    """The frame numbers an animation of ``n_frames`` frames draws: at most ``max_frames``,
+    evenly spread, the first and the last included."""
+    if n_frames <= 0:
+        return np.zeros(0, dtype=int)
+    return np.unique(np.linspace(0, n_frames - 1, min(max_frames, n_frames)).round().astype(int))
+
+
+def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None, surfaces=None):
+    """GIF of the two views over a run's frames (at most ``max_frames``, evenly picked:
+    :func:`pick_frames`), on fixed axes and a fixed speed scale so the sheet's growth reads
+    from frame to frame. ``frames``: the run's (time, mesh) pairs when the caller has read
+    them (default: read from ``out_dir``). ``surfaces``: {frame number: surface mesh}, to draw
+    the shaded surfaces instead of the particles (at most ``max_frames`` of them, evenly
+    picked). Written
+    atomically; returns the number of frames drawn."""
     from matplotlib.animation import PillowWriter
 
     from .io import read_frames
@@ -70,7 +191,10 @@ def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None):
     frames = list(read_frames(out_dir)) if frames is None else frames
     if not frames:
         return 0
-    pick = np.unique(np.linspace(0, len(frames) - 1, min(max_frames, len(frames))).round().astype(int))
+    if surfaces is not None:
+        keys = np.array(sorted(surfaces))
+        return _surface_animation(path, frames, keys[pick_frames(len(keys), max_frames)], surfaces, fps)
+    pick = pick_frames(len(frames), max_frames)
     # Axes and colour scale from the last frame, which holds the largest sheet.
     last = frames[-1][1]
     fluid_last = np.asarray(last.point_data["kind"]).ravel() == Kind.FLUID
@@ -109,6 +233,48 @@ def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None):
                     dot.set_offsets(x[order][:, [i, j]])
                     dot.set_array(speed[order])
                 title.set_text(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+                writer.grab_frame()
+
+    try:
+        atomic_write(path, draw)
+    finally:
+        plt.close(fig)
+    return len(pick)
+
+
+def _surface_animation(path, frames, pick, surfaces, fps, width=400):
+    """:func:`jet_animation` of the surfaces: each frame's two views as shaded images."""
+    from matplotlib.animation import PillowWriter
+
+    plt = _pyplot()
+    last = surfaces[int(pick[-1])]
+    lims = _limits(np.asarray(last.points, dtype=float) * 1e3)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
+    images = []
+    for ax, (i, j, _), name in zip(axes, VIEWS, ["jets' plane (along z)", "sheet (along y)"]):
+        shape = _image_shape(lims, i, j, width)
+        images.append(ax.imshow(np.zeros((*shape, 4)), origin="lower", extent=(*lims[i], *lims[j]), interpolation="nearest"))
+        ax.set_xlim(*lims[i])
+        ax.set_ylim(*lims[j])
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{'xyz'[i]} (mm)")
+        ax.set_ylabel(f"{'xyz'[j]} (mm)")
+        ax.set_title(name)
+        _scale_bar(ax, 5.0, "5 mm")
+    title = fig.suptitle(f"t = {frames[pick[-1]][0] * 1e3:.2f} ms, liquid surface")
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+    writer = PillowWriter(fps=fps)
+
+    def draw(tmp):
+        with writer.saving(fig, str(tmp), dpi=80):
+            for k in pick:
+                s = surfaces[int(k)]
+                x = np.asarray(s.points, dtype=float) * 1e3
+                tri = _triangles_of(s)
+                for im, (i, j, _) in zip(images, VIEWS):
+                    im.set_data(_surface_image(x, tri, i, j, (lims[i], lims[j]), im.get_array().shape[:2]))
+                title.set_text(f"t = {frames[k][0] * 1e3:.2f} ms, liquid surface")
                 writer.grab_frame()
 
     try:

@@ -245,7 +245,10 @@ impl Scene {
         if self.output.surface && self.dim != 3 {
             return Err(Error::input(
                 "output.surface",
-                format!("a surface is reconstructed for 3-D scenes only (dim = 3); this scene has dim = {}", self.dim),
+                format!(
+                    "expected false in a {}-D scene: a surface is reconstructed for 3-D scenes only (dim = 3)",
+                    self.dim
+                ),
             ));
         }
         Ok(())
