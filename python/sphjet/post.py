@@ -188,8 +188,9 @@ def post_process_surface(out_dir: str | os.PathLike, max_frames: int | None = No
     from the frames reconstructed). Returns {frame number: surface}."""
     from .io import read_frames
     from .plots import pick_frames
-    from .surface import SurfaceError, reconstruct_run, scene_lengths
+    from .surface import SurfaceError, reconstruct_run, require_extra, scene_lengths
 
+    require_extra()  # said first: a missing extra is the one thing to fix, whatever the folder
     out_dir = Path(out_dir)
     if max_frames is not None and max_frames < 1:
         raise SurfaceError(f"--max-frames: expected a frame count >= 1, got {max_frames}")
