@@ -23,6 +23,7 @@ nav:
   - Setup from arrays and meshes: setup.md
   - Gauges: gauges.md
   - Impinging jets: jets-scene.md
+  - The liquid's surface: surface.md
   - Validation: validation.md
   - Sweeps: sweeps.md
   - The model: model.md

@@ -119,6 +119,7 @@ def test_a_run_with_the_scene_key_writes_surfaces_meshio_reads(jets_run):
     sheet = s["sheet"]
     assert sheet["intact_sheet_area"] > 0 and sheet["edge"]["max_radius"] > 2 * summary["jets"]["diameter"]
     assert any(r["cells"] > 0 and r["median"] > 0 for r in sheet["thickness"]["rings"])
+    assert any(r is not None for r in sheet["edge"]["particles_radius"])  # the particles' edge beside it
     assert (out / "views.png").stat().st_size > 10_000 and (out / "views.gif").exists()
 
 

@@ -111,6 +111,18 @@ def _image_shape(lims, i, j, width):
     return max(1, round(width * (y1 - y0) / (x1 - x0))), width
 
 
+def _view_axes(ax, lims, i, j, name):
+    """One of the two views' axes: limits ``lims`` ((lo, hi) per axis, mm) on axes i and j,
+    equal aspect, labels, ``name`` as the title and a 5 mm scale bar."""
+    ax.set_xlim(*lims[i])
+    ax.set_ylim(*lims[j])
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"{'xyz'[i]} (mm)")
+    ax.set_ylabel(f"{'xyz'[j]} (mm)")
+    ax.set_title(name)
+    _scale_bar(ax, 5.0, "5 mm")
+
+
 def jet_views(mesh, path, title="", vmax=None, surface=None):
     """PNG of the paper's two views of a jets frame (a meshio.Mesh): looking along z at the
     jets' plane (x-y), and looking along y at the sheet (x-z), with a scale bar. With
@@ -154,13 +166,7 @@ def _surface_views(surface, path, title, width=560):
     for ax, (i, j, name) in zip(axes, VIEWS):
         img = _surface_image(x, tri, i, j, (lims[i], lims[j]), _image_shape(lims, i, j, width))
         ax.imshow(img, origin="lower", extent=(*lims[i], *lims[j]), interpolation="nearest")
-        ax.set_xlim(*lims[i])
-        ax.set_ylim(*lims[j])
-        ax.set_aspect("equal")
-        ax.set_xlabel(f"{'xyz'[i]} (mm)")
-        ax.set_ylabel(f"{'xyz'[j]} (mm)")
-        ax.set_title(f"{name} (surface)")
-        _scale_bar(ax, 5.0, "5 mm")
+        _view_axes(ax, lims, i, j, f"{name} (surface)")
     if title:
         fig.suptitle(title)
     _save(fig, path)
@@ -209,13 +215,7 @@ def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None, surfaces=Non
     dots = []
     for ax, (i, j), name in zip(axes, views, ["jets' plane (along z)", "sheet (along y)"]):
         dots.append(ax.scatter([], [], c=[], s=0.5, cmap="viridis", vmin=0, vmax=vmax, linewidths=0))
-        ax.set_xlim(*lims[i])
-        ax.set_ylim(*lims[j])
-        ax.set_aspect("equal")
-        ax.set_xlabel(f"{'xyz'[i]} (mm)")
-        ax.set_ylabel(f"{'xyz'[j]} (mm)")
-        ax.set_title(name)
-        _scale_bar(ax, 5.0, "5 mm")
+        _view_axes(ax, lims, i, j, name)
     title = fig.suptitle(f"t = {frames[pick[-1]][0] * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
     fig.canvas.draw()
     fig.set_layout_engine("none")
@@ -254,13 +254,7 @@ def _surface_animation(path, frames, pick, surfaces, fps, width=400):
     for ax, (i, j, _), name in zip(axes, VIEWS, ["jets' plane (along z)", "sheet (along y)"]):
         shape = _image_shape(lims, i, j, width)
         images.append(ax.imshow(np.zeros((*shape, 4)), origin="lower", extent=(*lims[i], *lims[j]), interpolation="nearest"))
-        ax.set_xlim(*lims[i])
-        ax.set_ylim(*lims[j])
-        ax.set_aspect("equal")
-        ax.set_xlabel(f"{'xyz'[i]} (mm)")
-        ax.set_ylabel(f"{'xyz'[j]} (mm)")
-        ax.set_title(name)
-        _scale_bar(ax, 5.0, "5 mm")
+        _view_axes(ax, lims, i, j, name)
     title = fig.suptitle(f"t = {frames[pick[-1]][0] * 1e3:.2f} ms, liquid surface")
     fig.canvas.draw()
     fig.set_layout_engine("none")

@@ -91,7 +91,7 @@ def _surface_section(out_dir: Path, surface, frame, jets_result: dict, summary: 
     (``sphjet.surface.mesh_measures``, ``sheet_measures``) beside the particles' own sheet
     thickness (``sphjet.analysis.jets.thickness``, in the same rings and band) and breakup
     length (the spray section's, last frame)."""
-    from .analysis import jets
+    from .analysis import jets, spray
     from .surface import CUBE_OVER_DX, iso_level, mesh_measures, scene_lengths, sheet_measures
 
     dx, h = scene_lengths(out_dir)
@@ -123,6 +123,14 @@ def _surface_section(out_dir: Path, surface, frame, jets_result: dict, summary: 
     per_frame = summary.get("spray", {}).get("breakup_length", {}).get("per_frame")
     if per_frame:
         section["particles_breakup_length_last_frame"] = per_frame[-1][1]
+    # The particles' intact sheet at this frame, as the spray section takes it (the linked
+    # post-impingement particles that hold the one nearest the impingement point), and its edge.
+    post = (pd_["kind"].ravel() == Kind.FLUID) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
+    if post.any():
+        labels = spray.components(x[post], spray.DEFAULT_LINK_OVER_DX * dx)
+        intact = x[post][labels == labels[np.argmin(np.linalg.norm(x[post] - plane.centre, axis=1))]]
+        edge = spray.sheet_edge(intact, plane, np.radians(sheet["edge"]["phi_deg_edges"]))
+        sheet["edge"]["particles_radius"] = [None if not np.isfinite(r) else float(r) for r in edge]
     return section
 
 

@@ -294,7 +294,8 @@ def sheet_measures(mesh: meshio.Mesh, plane, diameter: float, dx: float, radii_d
     they feed: the part nearest the impingement point can be a cavity inside the liquid), and
     its sheet part the triangles within one ``diameter`` of the plane. Returns its one-sided area (half
     the two faces' area, m²), its edge r(φ) (the largest in-plane distance of its vertices in
-    φ bins of ``phi_step_deg``) with the closed outline's length through those points, and
+    φ bins of ``phi_step_deg``, edges ``phi_deg_edges``) with the closed outline's length
+    through those points, and
     the thickness field: in-plane cells 2 dx wide, the height along the normal of the cell's
     upward-facing vertices (median) less that of its downward-facing ones, summarised in rings
     one diameter wide centred on ``radii_d`` diameters (median, 10th and 90th percentile)."""
@@ -340,6 +341,7 @@ def sheet_measures(mesh: meshio.Mesh, plane, diameter: float, dx: float, radii_d
         "intact_sheet_area": float(a[sheet_tri].sum() / 2.0),
         "edge": {
             "phi_deg": np.degrees(centres).tolist(),
+            "phi_deg_edges": np.degrees(edges).tolist(),
             "radius": [None if not math.isfinite(x) else float(x) for x in edge],
             "max_radius": float(np.nanmax(edge)) if seen.any() else None,
             "outline_length": None if not math.isfinite(outline) else outline,
