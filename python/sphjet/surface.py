@@ -5,7 +5,9 @@ splashsurf's marching cubes over an SPH colour field, through ``pysplashsurf``).
 - :func:`reconstruct_frame`: the same for a frame's fluid particles (its ``kind`` field);
 - :func:`reconstruct_run`: every frame of a run folder as ``surface/surface_NNNNN.vtu`` and
   ``surface.pvd``, the unfolded flow's for a run with symmetry planes;
-- :func:`mesh_measures`: volume, area and whether a mesh is closed and manifold.
+- :func:`read_surfaces`: the surfaces a run folder's ``surface.pvd`` lists;
+- :func:`mesh_measures`: volume, area and whether a mesh is closed and manifold;
+- :func:`sheet_measures`: a jets frame's intact sheet (area, edge) and thickness field.
 
 The parameter mapping (splashsurf's names, sphjet's symbols): splashsurf gives a particle the
 volume (4/3)π r³, so ``particle_radius`` r = (3/(4π))^(1/3) Δx = 0.620 Δx gives it Δx³, its
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 import os
 import sys
 import time
@@ -116,7 +119,9 @@ def reconstruct(
         raise SurfaceError(f"positions: expected an N x 3 array of 3-D points, got shape {x.shape}")
     if not np.isfinite(x).all():
         raise SurfaceError("positions: expected finite coordinates, got NaN or infinity")
-    for name, value in (("dx", dx), ("h", h), ("particle_radius", particle_radius), ("smoothing_length", smoothing_length), ("cube_size", cube_size)):
+    if not (isinstance(dx, numbers.Real) and math.isfinite(dx) and dx > 0):
+        raise SurfaceError(f"dx: expected the particle spacing, a length > 0 in m, got {dx!r}")
+    for name, value in (("h", h), ("particle_radius", particle_radius), ("smoothing_length", smoothing_length), ("cube_size", cube_size)):
         if value is not None and not (math.isfinite(value) and value > 0):
             raise SurfaceError(f"{name}: expected a length > 0 in m, got {value}")
     if iso_surface_threshold is not None and not (math.isfinite(iso_surface_threshold) and 0 < iso_surface_threshold < 1):
@@ -194,6 +199,8 @@ def scene_lengths(out_dir: str | os.PathLike) -> tuple[float, float]:
         raise SurfaceError(f"{path}: not a scene file: {e}") from None
     if scene.get("dim") != 3:
         raise SurfaceError(f"{out_dir}: a {scene.get('dim')}-D run (scene.toml: dim = {scene.get('dim')}); a surface is reconstructed for 3-D runs only (dim = 3)")
+    if not isinstance(scene.get("dx"), (int, float)):
+        raise SurfaceError(f"{path}: no `dx`; expected the scene as its run wrote it, every default written out")
     dx = float(scene["dx"])
     return dx, float(scene.get("h_over_dx", 1.3)) * dx
 
