@@ -62,6 +62,19 @@ def test_iso_level_is_the_flat_face_at_half_a_spacing():
     assert levels == sorted(levels) and 0.55 < levels[1] < 0.7
 
 
+def test_a_slab_of_six_layers_is_six_spacings_thick():
+    # The thickness field of sheet_measures: the two faces of a flat sheet of 6 lattice layers
+    # lie dx/2 beyond its outer layers, 6 dx apart.
+    from sphjet.analysis import jets
+
+    dx = 1e-3
+    g = np.arange(-30, 31) * dx
+    x = np.stack(np.meshgrid(g, (np.arange(6) - 2.5) * dx, g, indexing="ij"), -1).reshape(-1, 3)
+    plane = jets.plane_from_normal(np.zeros(3), [0.0, 1.0, 0.0])
+    rings = surface.sheet_measures(surface.reconstruct(x, dx, 1.3 * dx), plane, 0.004, dx, radii_d=(2, 3))["thickness"]["rings"]
+    assert all(r["cells"] > 20 and r["p10"] == pytest.approx(6 * dx, rel=0.02) and r["p90"] == pytest.approx(6 * dx, rel=0.02) for r in rings), rings
+
+
 def test_only_fluid_particles_make_the_surface():
     dx = 1e-3
     fluid = lattice_sphere(5, dx)
