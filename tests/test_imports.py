@@ -13,10 +13,10 @@ STUDIES = ROOT / "studies"
 # (module, function): why that import is deferred.
 DEFERRED = {
     ("sphjet.plots", "_pyplot"): "matplotlib is loaded only for figures, and its Agg backend must be chosen before pyplot",
-    ("sphjet.plots", "jet_animation"): "matplotlib's animation writer and meshio (through .io) only for an animation",
+    ("sphjet.plots", "jet_animation"): "meshio (through .io) only for an animation",
     ("sphjet.post", "_post_process_jets"): "the sheet analysis and figures only after a run with flux probes",
     ("sphjet.post", "_spray"): "scipy (the spray's k-d trees and fits) only after a run with flux probes",
-    ("sphjet.plots", "_surface_animation"): "matplotlib's animation writer only for an animation",
+    ("sphjet.plots", "_write_gif"): "matplotlib's animation writer only for an animation",
     ("sphjet.post", "_surfaces"): "sphjet.surface (meshio, scipy's graphs; pysplashsurf checked there) only when a scene asks for a surface",
     ("sphjet.post", "_surface_section"): "the sheet analysis and sphjet.surface only when a surface was reconstructed",
     ("sphjet.post", "_draw_views"): "matplotlib (through .plots) only for a jets run's views",

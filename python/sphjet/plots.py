@@ -187,10 +187,7 @@ def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None, surfaces=Non
     from frame to frame. ``frames``: the run's (time, mesh) pairs when the caller has read
     them (default: read from ``out_dir``). ``surfaces``: {frame number: surface mesh}, to draw
     the shaded surfaces instead of the particles (at most ``max_frames`` of them, evenly
-    picked). Written
-    atomically; returns the number of frames drawn."""
-    from matplotlib.animation import PillowWriter
-
+    picked). Written atomically; returns the number of frames drawn."""
     from .io import read_frames
 
     plt = _pyplot()
@@ -217,35 +214,46 @@ def jet_animation(out_dir, path, max_frames=40, fps=8, frames=None, surfaces=Non
         dots.append(ax.scatter([], [], c=[], s=0.5, cmap="viridis", vmin=0, vmax=vmax, linewidths=0))
         _view_axes(ax, lims, i, j, name)
     title = fig.suptitle(f"t = {frames[pick[-1]][0] * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+
+    def frame(k):
+        t, mesh = frames[k]
+        fluid = np.asarray(mesh.point_data["kind"]).ravel() == Kind.FLUID
+        x = np.asarray(mesh.points)[fluid] * 1e3
+        speed = np.linalg.norm(np.asarray(mesh.point_data["velocity"])[fluid], axis=1)
+        for dot, (i, j) in zip(dots, views):
+            order = np.argsort(x[:, 3 - i - j])
+            dot.set_offsets(x[order][:, [i, j]])
+            dot.set_array(speed[order])
+        title.set_text(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+
+    return _write_gif(fig, path, fps, pick, frame)
+
+
+def _write_gif(fig, path, fps, keys, frame):
+    """The GIF at ``path`` (written atomically) of ``fig`` after ``frame(k)`` for each of
+    ``keys``; the layout is fixed first, so a frame only changes artists. Closes ``fig``."""
+    from matplotlib.animation import PillowWriter
+
+    plt = _pyplot()
     fig.canvas.draw()
     fig.set_layout_engine("none")
     writer = PillowWriter(fps=fps)
 
     def draw(tmp):
         with writer.saving(fig, str(tmp), dpi=80):
-            for k in pick:
-                t, mesh = frames[k]
-                fluid = np.asarray(mesh.point_data["kind"]).ravel() == Kind.FLUID
-                x = np.asarray(mesh.points)[fluid] * 1e3
-                speed = np.linalg.norm(np.asarray(mesh.point_data["velocity"])[fluid], axis=1)
-                for dot, (i, j) in zip(dots, views):
-                    order = np.argsort(x[:, 3 - i - j])
-                    dot.set_offsets(x[order][:, [i, j]])
-                    dot.set_array(speed[order])
-                title.set_text(f"t = {t * 1e3:.2f} ms, speed 0 to {vmax:.1f} m/s (viridis)")
+            for k in keys:
+                frame(k)
                 writer.grab_frame()
 
     try:
         atomic_write(path, draw)
     finally:
         plt.close(fig)
-    return len(pick)
+    return len(keys)
 
 
 def _surface_animation(path, frames, pick, surfaces, fps, width=400):
     """:func:`jet_animation` of the surfaces: each frame's two views as shaded images."""
-    from matplotlib.animation import PillowWriter
-
     plt = _pyplot()
     last = surfaces[int(pick[-1])]
     lims = _limits(np.asarray(last.points, dtype=float) * 1e3)
@@ -256,26 +264,16 @@ def _surface_animation(path, frames, pick, surfaces, fps, width=400):
         images.append(ax.imshow(np.zeros((*shape, 4)), origin="lower", extent=(*lims[i], *lims[j]), interpolation="nearest"))
         _view_axes(ax, lims, i, j, name)
     title = fig.suptitle(f"t = {frames[pick[-1]][0] * 1e3:.2f} ms, liquid surface")
-    fig.canvas.draw()
-    fig.set_layout_engine("none")
-    writer = PillowWriter(fps=fps)
 
-    def draw(tmp):
-        with writer.saving(fig, str(tmp), dpi=80):
-            for k in pick:
-                s = surfaces[int(k)]
-                x = np.asarray(s.points, dtype=float) * 1e3
-                tri = _triangles_of(s)
-                for im, (i, j, _) in zip(images, VIEWS):
-                    im.set_data(_surface_image(x, tri, i, j, (lims[i], lims[j]), im.get_array().shape[:2]))
-                title.set_text(f"t = {frames[k][0] * 1e3:.2f} ms, liquid surface")
-                writer.grab_frame()
+    def frame(k):
+        s = surfaces[int(k)]
+        x = np.asarray(s.points, dtype=float) * 1e3
+        tri = _triangles_of(s)
+        for im, (i, j, _) in zip(images, VIEWS):
+            im.set_data(_surface_image(x, tri, i, j, (lims[i], lims[j]), im.get_array().shape[:2]))
+        title.set_text(f"t = {frames[k][0] * 1e3:.2f} ms, liquid surface")
 
-    try:
-        atomic_write(path, draw)
-    finally:
-        plt.close(fig)
-    return len(pick)
+    return _write_gif(fig, path, fps, pick, frame)
 
 
 def _save(fig, path):
