@@ -112,7 +112,8 @@ class Simulation(_core.Simulation):
         """Run to ``t_end`` (default: the scene's) or for ``max_steps`` steps.
 
         With ``out``, write the folder ``sphjet run`` writes, post-processing included
-        (``sphjet.post.post_process``); see ``sphjet._core.Simulation.run``. ``callback(state)``
+        (``sphjet.post.post_process``: for a scene with ``[output] surface = true`` also the
+        liquid's surface, ``sphjet.surface``); see ``sphjet._core.Simulation.run``. ``callback(state)``
         is called after every step whose number is a multiple of ``every``, with a
         ``sphjet._core.StepState`` (time, dt, n_steps, copies of the particle arrays, the
         gauges so far and the diagnostics); an exception in it stops the run at that step
