@@ -1,6 +1,7 @@
-"""The liquid's surface (sphjet.surface, the extra sphjet[surface]): the accuracy the issue asks
-of a sphere of particles, the units handed to pysplashsurf, the run folder's files, the
-`sphjet surface` command, and one clear error for each bad input."""
+"""The liquid's surface (sphjet.surface, the extra sphjet[surface], which the test extra
+installs): the accuracy the issue asks of a sphere of particles, the units handed to
+pysplashsurf, the run folder's files, the `sphjet surface` command, and one clear error for
+each bad input."""
 
 import json
 import math
@@ -10,12 +11,10 @@ import xml.etree.ElementTree as ET
 import meshio
 import numpy as np
 import pytest
+from test_package import _python
 
-pytest.importorskip("pysplashsurf")
-
-import sphjet  # noqa: E402
-from sphjet import surface  # noqa: E402
-from test_package import _python  # noqa: E402
+import sphjet
+from sphjet import surface
 
 JETS = {"dx": 0.0005, "t_end": 0.005, "output.surface": True}
 
