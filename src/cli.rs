@@ -69,7 +69,7 @@ struct RunArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Replace the run in the output folder: its own files (frames/, run.pvd, summary.json,
-    /// checkpoint.sphjet, crossings.npy, drops.npy, gauges.csv, gauges.json, scene.toml, views.png, views.gif, surface/, surface.pvd) are removed once
+    /// checkpoint.sphjet, crossings.npy, drops.npy, gauges.csv, gauges.json, scene.toml, views.png, views.gif, spray.png, surface/, surface.pvd) are removed once
     /// the new scene has been built; other files in the folder are left alone.
     #[arg(long, conflicts_with = "resume")]
     force: bool,

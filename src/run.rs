@@ -71,7 +71,7 @@ pub fn thread_count(field: &str, n: i64) -> Result<usize> {
 
 /// The files a run writes into its folder (frames/ is a folder), and so the files that a
 /// forced new run removes: a user's other files in the folder are left alone.
-pub const RUN_FILES: [&str; 13] = [
+pub const RUN_FILES: [&str; 14] = [
     "frames",
     "run.pvd",
     "summary.json",
@@ -83,6 +83,7 @@ pub const RUN_FILES: [&str; 13] = [
     "scene.toml",
     "views.png",
     "views.gif",
+    "spray.png",
     "surface",
     "surface.pvd",
 ];

@@ -127,6 +127,10 @@ def test_a_new_run_into_a_run_folder_is_refused_unless_forced(run_cli, tmp_path)
     n_old = len(list((out / "frames").glob("*.vtu")))
     assert n_old >= 8
     (out / "notes.txt").write_text("mine")
+    # What a jets run's post-processing leaves (a dam break writes none of it) is the old run's too.
+    jets_files = ("views.png", "views.gif", "spray.png", "drops.npy", "surface.pvd")
+    for name in jets_files:
+        (out / name).write_text("old")
     line = one_error_line(run_cli("run", *DAM_SHORT, "--t-end", "0.005", "--out", str(out)), "--out: ", str(out), "--force")
     assert f"--resume {out}" in line
     assert len(list((out / "frames").glob("*.vtu"))) == n_old
@@ -137,6 +141,7 @@ def test_a_new_run_into_a_run_folder_is_refused_unless_forced(run_cli, tmp_path)
     assert [f"frames/{f}" for f in frames] == listed and len(frames) == 3
     assert json.loads((out / "summary.json").read_text())["t_end"] == 0.005
     assert (out / "notes.txt").read_text() == "mine"
+    assert [name for name in jets_files if (out / name).exists()] == []
     # The default folder (out/<scene>) is guarded the same way.
     assert run_cli("run", *TG_QUICK, "--max-steps", "1").returncode == 0
     one_error_line(run_cli("run", *TG_QUICK, "--max-steps", "1"), "out/taylor-green-2d holds another run")
