@@ -21,9 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._core import POST_IMPINGEMENT
 from .atomic import atomic_write
-from .kind import Kind
 
 
 def post_process(out_dir: str | os.PathLike) -> None:
@@ -112,23 +110,20 @@ def _surface_section(out_dir: Path, surface, frame, jets_result: dict, summary: 
     section["sheet"] = sheet
     # The particles' thickness, volume per sheet area in 10° sectors of each ring (the same band).
     rho0 = tomllib.loads((out_dir / "scene.toml").read_text())["fluid"]["rho0"]
-    pd_ = frame.point_data
     x = np.asarray(frame.points, dtype=float)
-    keep = (pd_["kind"].ravel() == Kind.FLUID) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0) & (np.abs(x @ plane.normal) <= d)
+    post = spray.post_impingement(frame)
+    keep = post & (np.abs(x @ plane.normal) <= d)
     phi_edges = np.radians(np.arange(-180.0, 180.1, 10.0))
     for ring in sheet.get("thickness", {}).get("rings", []):
         rd = ring["radius_over_d"]
-        hp = jets.thickness(x[keep], pd_["mass"].ravel()[keep], rho0, plane, np.array([rd - 0.5, rd + 0.5]) * d, phi_edges)
+        hp = jets.thickness(x[keep], frame.point_data["mass"].ravel()[keep], rho0, plane, np.array([rd - 0.5, rd + 0.5]) * d, phi_edges)
         ring["particles_median"] = float(np.nanmedian(hp)) if np.isfinite(hp).any() else None
     per_frame = summary.get("spray", {}).get("breakup_length", {}).get("per_frame")
     if per_frame:
         section["particles_breakup_length_last_frame"] = per_frame[-1][1]
-    # The particles' intact sheet at this frame, as the spray section takes it (the linked
-    # post-impingement particles that hold the one nearest the impingement point), and its edge.
-    post = (pd_["kind"].ravel() == Kind.FLUID) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
+    # The particles' intact sheet at this frame, as the spray section takes it, and its edge.
     if post.any():
-        labels = spray.components(x[post], spray.DEFAULT_LINK_OVER_DX * dx)
-        intact = x[post][labels == labels[np.argmin(np.linalg.norm(x[post] - plane.centre, axis=1))]]
+        intact = spray.intact_sheet(frame, spray.DEFAULT_LINK_OVER_DX * dx, plane.centre)
         edge = spray.sheet_edge(intact, plane, np.radians(sheet["edge"]["phi_deg_edges"]))
         sheet["edge"]["particles_radius"] = [None if not np.isfinite(r) else float(r) for r in edge]
     return section

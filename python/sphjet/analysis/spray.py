@@ -485,10 +485,36 @@ def fit_gamma(diameters, weights=None):
 DROP_COLUMNS = ("time", "n_particles", "volume", "diameter", "x", "y", "z", "vx", "vy", "vz", "intact", "elongation")
 
 
+def post_impingement(frame):
+    """The mask of a frame's fluid particles past the impingement (flag ``POST_IMPINGEMENT``)."""
+    pd_ = frame.point_data
+    return (pd_["kind"].ravel() == Kind.FLUID) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
+
+
+def _sheet_of(x, labels, centre):
+    """(mask of the component holding the particle nearest ``centre``, each particle's
+    distance from it, that component's label)."""
+    r = np.linalg.norm(x - np.asarray(centre, dtype=float), axis=1)
+    sheet_label = labels[np.argmin(r)]
+    return labels == sheet_label, r, sheet_label
+
+
+def intact_sheet(frame, link, centre):
+    """The positions of a frame's intact sheet: the linked post-impingement particles that
+    hold the one nearest ``centre`` (as :func:`analyse_run` takes it); none without such
+    particles."""
+    keep = post_impingement(frame)
+    if not keep.any():
+        return np.zeros((0, 3))
+    x = np.asarray(frame.points, dtype=float)[keep]
+    on_sheet, _, _ = _sheet_of(x, components(x, link), centre)
+    return x[on_sheet]
+
+
 def _frame_drops(frame, link, centre):
     """:func:`frame_drops`, and the intact sheet's particle positions as a fourth item."""
     pd_ = frame.point_data
-    keep = (pd_["kind"].ravel() == Kind.FLUID) & ((pd_["flags"].ravel() & POST_IMPINGEMENT) > 0)
+    keep = post_impingement(frame)
     if not keep.any():
         return None, None, math.nan, None
     x = np.asarray(frame.points, dtype=float)[keep]
@@ -496,10 +522,8 @@ def _frame_drops(frame, link, centre):
     v = np.asarray(pd_["velocity"], dtype=float).reshape(len(keep), -1)[keep]
     labels = components(x, link)
     d = drops(x, vol, link, velocities=v)
-    r = np.linalg.norm(x - np.asarray(centre, dtype=float), axis=1)
-    sheet_label = labels[np.argmin(r)]
+    on_sheet, r, sheet_label = _sheet_of(x, labels, centre)
     intact = int(np.flatnonzero(d["label"] == sheet_label)[0])
-    on_sheet = labels == sheet_label
     return d, intact, float(r[on_sheet].max()), x[on_sheet]
 
 
