@@ -14,6 +14,8 @@ STUDIES = ROOT / "studies"
 DEFERRED = {
     ("sphjet.plots", "_pyplot"): "matplotlib is loaded only for figures, and its Agg backend must be chosen before pyplot",
     ("sphjet.plots", "jet_animation"): "meshio (through .io) only for an animation",
+    ("sphjet.plots", "_surface_views"): "meshio (through .io) only for a surface's views",
+    ("sphjet.plots", "_surface_animation"): "meshio (through .io) only for a surface's animation",
     ("sphjet.post", "_post_process_jets"): "the sheet analysis and figures only after a run with flux probes",
     ("sphjet.post", "_spray"): "scipy (the spray's k-d trees and fits) only after a run with flux probes",
     ("sphjet.plots", "_write_gif"): "matplotlib's animation writer only for an animation",

@@ -1,4 +1,5 @@
-"""Read a run's frames (``run.pvd`` and its VTU files) through meshio.
+"""Read a run's frames (``run.pvd`` and its VTU files) through meshio, and the triangles of
+a surface mesh (:func:`triangles`).
 
 Frames are written by the engine only (``Simulation.write_vtu``, ``Simulation.run(out=...)``,
 ``sphjet run``): one writer, one set of fields."""
@@ -67,3 +68,10 @@ def unfold_frame(mesh: meshio.Mesh, planes) -> meshio.Mesh:
                 w[:, axis] = -w[:, axis]
             data[k] = np.concatenate([v, w])
     return meshio.Mesh(points, [("vertex", np.arange(len(points)).reshape(-1, 1))], point_data=data)
+
+
+def triangles(mesh: meshio.Mesh) -> np.ndarray:
+    """The triangles of a meshio mesh (its "triangle" cell blocks, joined), as an M × 3 index
+    array; none for a mesh without them."""
+    blocks = [np.asarray(c.data, dtype=np.int64) for c in mesh.cells if c.type == "triangle"]
+    return np.concatenate(blocks) if blocks else np.zeros((0, 3), dtype=np.int64)

@@ -95,11 +95,6 @@ def _surface_image(points, triangles, i, j, lims, shape):
     return img
 
 
-def _triangles_of(surface):
-    cells = [np.asarray(c.data) for c in surface.cells if c.type == "triangle"]
-    return np.concatenate(cells) if cells else np.zeros((0, 3), dtype=np.int64)
-
-
 def _limits(points, pad=1.0):
     """(lo, hi) per axis of points (mm), padded."""
     x = np.asarray(points)
@@ -158,9 +153,11 @@ def jet_views(mesh, path, title="", vmax=None, surface=None):
 
 
 def _surface_views(surface, path, title, width=560):
+    from .io import triangles
+
     plt = _pyplot()
     x = np.asarray(surface.points, dtype=float) * 1e3
-    tri = _triangles_of(surface)
+    tri = triangles(surface)
     lims = _limits(x)
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), constrained_layout=True)
     for ax, (i, j, name) in zip(axes, VIEWS):
@@ -254,6 +251,8 @@ def _write_gif(fig, path, fps, keys, frame):
 
 def _surface_animation(path, frames, pick, surfaces, fps, width=400):
     """:func:`jet_animation` of the surfaces: each frame's two views as shaded images."""
+    from .io import triangles
+
     plt = _pyplot()
     last = surfaces[int(pick[-1])]
     lims = _limits(np.asarray(last.points, dtype=float) * 1e3)
@@ -268,7 +267,7 @@ def _surface_animation(path, frames, pick, surfaces, fps, width=400):
     def frame(k):
         s = surfaces[int(k)]
         x = np.asarray(s.points, dtype=float) * 1e3
-        tri = _triangles_of(s)
+        tri = triangles(s)
         for im, (i, j, _) in zip(images, VIEWS):
             im.set_data(_surface_image(x, tri, i, j, (lims[i], lims[j]), im.get_array().shape[:2]))
         title.set_text(f"t = {frames[k][0] * 1e3:.2f} ms, liquid surface")

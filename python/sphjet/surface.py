@@ -41,7 +41,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .atomic import atomic_write
 from .extras import MissingExtra
-from .io import read_frames
+from .io import read_frames, triangles
 from .kind import Kind
 
 #: r / Δx: splashsurf's particle volume (4/3)π r³ equals the lattice cell's Δx³.
@@ -162,7 +162,7 @@ def mesh_measures(mesh: meshio.Mesh) -> dict:
     orientation's), area (m²), triangle count, and whether every edge is shared by exactly two
     triangles (``closed_manifold``)."""
     v = np.asarray(mesh.points, dtype=float)
-    t = _triangles(mesh)
+    t = triangles(mesh)
     a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
     edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
     _, count = np.unique(edges, axis=0, return_counts=True)
@@ -172,11 +172,6 @@ def mesh_measures(mesh: meshio.Mesh) -> dict:
         "triangles": int(len(t)),
         "closed_manifold": bool(len(t) > 0 and (count == 2).all()),
     }
-
-
-def _triangles(mesh: meshio.Mesh) -> np.ndarray:
-    blocks = [np.asarray(c.data, dtype=np.int64) for c in mesh.cells if c.type == "triangle"]
-    return np.concatenate(blocks) if blocks else np.zeros((0, 3), dtype=np.int64)
 
 
 # --------------------------------------------------------------------------- run folders
@@ -307,7 +302,7 @@ def sheet_measures(mesh: meshio.Mesh, plane, diameter: float, dx: float, radii_d
     upward-facing vertices (median) less that of its downward-facing ones, summarised in rings
     one diameter wide centred on ``radii_d`` diameters (median, 10th and 90th percentile)."""
     v = np.asarray(mesh.points, dtype=float)
-    t = _triangles(mesh)
+    t = triangles(mesh)
     if len(t) == 0:
         return {"error": "the surface has no triangle"}
     p = v - plane.centre
